@@ -43,6 +43,10 @@ class RunFileSink:
             w.write_vector3(T.GT_BASE_ACCELERATION, ns, T.BASE_FRAME, m.xi)
             w.write_point(T.GT_EE_POSITION, ns, T.BASE_FRAME, m.x_true)
 
+    def mode(self, t: float, mode: str) -> None:
+        """The robot mode at t = 0 and at each change (``/sim_robot/robot_mode``)."""
+        self.w.write_string(T.ROBOT_MODE, _ns(t), mode)
+
 
 def run_metadata(scenario: dict, seed: int | None) -> dict[str, str]:
     """Strings for the ``robot_vib_ctrl.run`` metadata record: every section as JSON."""

@@ -1,5 +1,7 @@
 """Topic names and message types of the public interface and of the run file (one place)."""
 
+from .core.tick_stats import LABELS as _TICK_STATS_LABELS
+
 JOINT_STATES = '/joint_states'
 COMMANDS = '/forward_velocity_controller/commands'
 EE_POSITION = '/ee_position'
@@ -10,6 +12,10 @@ GT_BASE_ACCELERATION = '/sim_robot/ground_truth/base_acceleration'
 GT_EE_POSITION = '/sim_robot/ground_truth/ee_position'
 #: realtime only: per-tick command freshness, in batches (docs/interfaces.md)
 TICK_STATS = '/sim_robot/tick_stats'
+#: the robot's mode (RUNNING, DECELERATING: <reason>, FAULT: <reason>), latched
+ROBOT_MODE = '/sim_robot/robot_mode'
+#: service (std_srvs/Trigger) that clears a fault
+RESET = '/sim_robot/reset'
 
 TYPES = {
     JOINT_STATES: 'sensor_msgs/msg/JointState',
@@ -21,10 +27,11 @@ TYPES = {
     GT_BASE_ACCELERATION: 'geometry_msgs/msg/Vector3Stamped',
     GT_EE_POSITION: 'geometry_msgs/msg/PointStamped',
     TICK_STATS: 'std_msgs/msg/Float64MultiArray',
+    ROBOT_MODE: 'std_msgs/msg/String',
 }
 
 #: segments of a /sim_robot/tick_stats batch, one value per measured tick each
-TICK_STATS_LABELS = ('t', 'fresh', 'command_age', 'tick_interval')
+TICK_STATS_LABELS = _TICK_STATS_LABELS
 
 #: frame of every task-space quantity
 BASE_FRAME = 'base_link'

@@ -81,9 +81,11 @@ def test_run_file_holds_every_topic_and_same_metrics(tmp_path):
     result, metrics, out = run_scenario('ros', ['run.duration=0.5'], out=tmp_path / 'run')
     run = read_run(out)
     n = len(result.t)
-    for topic in set(T.TYPES) - {T.TICK_STATS}:        # tick stats: realtime ROS runs only
+    for topic in set(T.TYPES) - {T.TICK_STATS, T.ROBOT_MODE}:  # tick stats: realtime ROS
         assert len(run.get(topic)) == n, topic
         assert run.get(topic).msgtype == T.TYPES[topic]
+    modes = run.get(T.ROBOT_MODE)                      # the mode at t = 0, then each change
+    assert [m.data for m in modes.messages] == ['RUNNING'] and modes.t_ns.tolist() == [0]
     js = run.get(T.JOINT_STATES)
     assert js.names == ['joint1', 'joint2', 'joint3', 'joint4', 'joint5']
     assert np.array_equal(js['position'], result.q)

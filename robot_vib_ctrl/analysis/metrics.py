@@ -10,6 +10,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+# the realtime freshness summary is the robot's own (core), so a report and sim_robot agree
+from ..core.tick_stats import percentiles, tick_stats_metrics  # noqa: F401 - re-exported
+
 FloatArray = NDArray[np.float64]
 
 TRANSIENT_S = 2.0     # "t <= 2 s" of Sec. V.1
@@ -63,57 +66,6 @@ def tracking_metrics(t: FloatArray, x_tilde: FloatArray, qd_c: FloatArray) -> di
         'mean_sq_err_steady': time_mean(t[steady], np.sum(x_tilde[steady] ** 2, axis=1)),
         'max_cmd': max_abs(t, qd_c).tolist(),
         'max_cmd_after_10ms': max_abs(t, qd_c, t_min=SKIP_S).tolist(),
-    }
-
-
-def percentiles(values, qs=(50, 99)) -> dict[str, float | None]:
-    """``{'p50': ..., 'p99': ..., 'max': ...}`` of a sequence (None when empty), as the
-    ``stats_file`` of sim_robot has them."""
-    if len(values) == 0:
-        return {f'p{q}': None for q in qs} | {'max': None}
-    a = np.asarray(values, dtype=float)
-    return {f'p{q}': float(np.percentile(a, q)) for q in qs} | {'max': float(a.max())}
-
-
-def tick_stats_metrics(t: FloatArray, fresh: FloatArray, command_age: FloatArray,
-                       tick_interval: FloatArray) -> dict[str, Any]:
-    """
-    Realtime command freshness from the per-tick statistics of ``/sim_robot/tick_stats``.
-
-    Parameters
-    ----------
-    t : ndarray, shape (M,)
-        Simulation time of each measured tick [s]; the control period T is the median spacing
-        (rounded to 1 ns).
-    fresh : ndarray, shape (M,)
-        1 if a command arrived since the previous tick, else 0.
-    command_age : ndarray, shape (M,)
-        Wall time since the held command was received [s].
-    tick_interval : ndarray, shape (M,)
-        Wall time since the previous measured tick [s] (NaN for the first one).
-
-    Returns
-    -------
-    dict
-        ``measured_ticks``, ``fresh_ratio``, ``command_age_s`` and ``tick_interval_error_s``
-        (|interval - T|) as {p50, p99, max}, ``late_ticks`` (interval > 1.5 T): the same
-        numbers as sim_robot's ``stats_file``.
-
-    """
-    if not len(t) == len(fresh) == len(command_age) == len(tick_interval):
-        raise ValueError(f'tick statistics of different lengths: t {len(t)}, fresh '
-                         f'{len(fresh)}, command_age {len(command_age)}, tick_interval '
-                         f'{len(tick_interval)}')
-    spacing = np.diff(np.round(np.asarray(t, dtype=float) * 1e9))
-    period = float(np.median(spacing)) / 1e9 if len(spacing) else np.nan
-    dt = np.asarray(tick_interval, dtype=float)
-    dt = dt[np.isfinite(dt)] if len(spacing) else dt[:0]     # one tick: T unknown
-    return {
-        'measured_ticks': len(fresh),
-        'fresh_ratio': float(np.mean(fresh)) if len(fresh) else None,
-        'command_age_s': percentiles(command_age),
-        'tick_interval_error_s': percentiles(np.abs(dt - period)),
-        'late_ticks': int(np.sum(dt > 1.5 * period)),
     }
 
 

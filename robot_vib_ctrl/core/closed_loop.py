@@ -3,16 +3,19 @@ Offline closed loop, no ROS: the black-box robot, a controller and a reference.
 
 Two ways to run a scenario (``run.mode``):
 
-* ``sampled`` -- as over ROS: the controller runs at ``run.control_rate`` with zero-order hold
-  of qd_c and ``run.delay_periods`` (0 or 1) periods of transport delay; its adaptive laws are
-  integrated inside its step.  The robot integrates ``physics_dt`` steps in between.
+* ``sampled`` -- as over ROS: the controller runs at ``run.control_rate`` and commands the
+  black-box robot (:class:`~robot_vib_ctrl.core.robot_interface.RobotInterface`, the same
+  object ``sim_robot`` drives), with zero-order hold of qd_c, ``run.delay_periods`` (0 or 1)
+  periods of transport delay and the robot's firmware: its limits, protective stop and reset.
+  The adaptive laws are integrated inside the controller's step.
 * ``continuous`` -- the reference for the paper's continuous-time analysis: plant, hidden loop
   and controller estimates form one ODE, the law is evaluated inside every stage of every
-  physics step, and the implicit part of the step includes the law's feedthrough of qd.
+  physics step, and the implicit part of the step includes the law's feedthrough of qd.  There
+  is no command stream, hence no firmware: ``sim_robot.limits`` is refused in this mode.
 """
 
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Protocol
+from typing import Any, Callable, Mapping, Protocol, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,6 +25,7 @@ from .baselines import ResolvedRate
 from .params import scalar
 from .plant import ROS2_GAMMA, ros2_step
 from .reference import make_reference
+from .robot_interface import RobotInterface
 from .sim import Measurement, SimRobot
 from .wang2020 import WangObserverAdaptive
 
@@ -46,10 +50,12 @@ def make_controller(params: Mapping[str, Any]):
 
 
 class Sink(Protocol):
-    """Receives every recorded tick (e.g. the MCAP run writer)."""
+    """Receives every recorded tick and every change of the robot mode (the MCAP run writer)."""
 
     def tick(self, m: Measurement, qd_c: FloatArray, x_des: FloatArray, xd_des: FloatArray,
              c: FloatArray) -> None: ...
+
+    def mode(self, t: float, mode: str) -> None: ...
 
 
 @dataclass
@@ -74,6 +80,8 @@ class RunResult:
     c: FloatArray
     labels: list
     info: dict = field(default_factory=dict)
+    #: the robot mode (``/sim_robot/robot_mode``) at t = 0 and each change: (t [s], mode)
+    modes: list = field(default_factory=list)
 
 
 class _Recorder:
@@ -94,8 +102,9 @@ class _Recorder:
         if self.sink is not None:
             self.sink.tick(m, u, x_des, xd_des, c)
 
-    def result(self, labels, info) -> RunResult:
-        return RunResult(**{k: v[:self.k] for k, v in self.cols.items()}, labels=labels, info=info)
+    def result(self, labels, info, modes=()) -> RunResult:
+        return RunResult(**{k: v[:self.k] for k, v in self.cols.items()}, labels=labels,
+                         info=info, modes=list(modes))
 
 
 def run_settings(run: Mapping[str, Any]) -> dict:
@@ -117,7 +126,8 @@ def run_settings(run: Mapping[str, Any]) -> dict:
 
 def simulate(scenario: Mapping[str, Mapping[str, Any]], *, seed: int | None = None,
              sink: Sink | None = None,
-             progress: Callable[[float, float], None] | None = None) -> RunResult:
+             progress: Callable[[float, float], None] | None = None,
+             resets: Sequence[float] = ()) -> RunResult:
     """
     Run a loaded scenario (see :func:`robot_vib_ctrl.core.scenario.load_scenario`).
 
@@ -131,17 +141,35 @@ def simulate(scenario: Mapping[str, Mapping[str, Any]], *, seed: int | None = No
         Gets every recorded tick (MCAP writer).
     progress : callable, optional
         ``progress(t_sim, duration)`` called about 100 times.
+    resets : sequence of float, optional
+        Sampled mode: simulation times [s] at which the robot's operator asks for a reset
+        (``/sim_robot/reset``), at the first tick at or after each, before its command.
 
     """
     settings = run_settings(scenario.get('run', {}))
-    robot = SimRobot(scenario['sim_robot'], seed)
     ctrl = make_controller(scenario['controller'])
+    ref = make_reference(scenario.get('reference', {}))
+    params = scenario['sim_robot']
+    if settings['mode'] == 'sampled':
+        robot = RobotInterface(params, 1.0 / settings['control_rate'],
+                               delay_periods=settings['delay_periods'], seed=seed)
+    else:
+        if not getattr(ctrl, 'continuous_time', True):
+            ctrl.feedthrough()                  # raises the controller's own explanation
+        if params.get('limits') is not None:
+            raise ValueError('parameter sim_robot.limits acts on the sampled command stream of '
+                             "the robot's firmware; run.mode continuous has none (use "
+                             'run.mode sampled)')
+        if len(resets):
+            raise ValueError('resets need run.mode sampled (the firmware is not modelled in '
+                             'continuous mode)')
+        robot = SimRobot(params, seed)
     if tuple(ctrl.joints) != tuple(robot.joints):
         raise ValueError(f'controller joints {ctrl.joints} do not match robot joints '
                          f'{robot.joints}')
-    ref = make_reference(scenario.get('reference', {}))
-    runner = _run_sampled if settings['mode'] == 'sampled' else _run_continuous
-    return runner(robot, ctrl, ref, settings, sink, progress)
+    if settings['mode'] == 'sampled':
+        return _run_sampled(robot, ctrl, ref, settings, sink, progress, sorted(resets))
+    return _run_continuous(robot, ctrl, ref, settings, sink, progress)
 
 
 def _check_state(t: float, q: FloatArray, qd: FloatArray) -> None:
@@ -155,18 +183,39 @@ def _info(robot: SimRobot, ctrl, settings: dict, **extra) -> dict:
                 joints=list(robot.joints), **extra)
 
 
-def _run_sampled(robot: SimRobot, ctrl, ref, s: dict, sink, progress) -> RunResult:
-    T = 1.0 / s['control_rate']
-    robot.n_substeps(T)                   # validates the period against physics_dt
+class _Modes(list):
+    """The robot mode at t = 0 and every change, to the run and its sink."""
+
+    def __init__(self, sink):
+        super().__init__()
+        self.sink = sink
+
+    def see(self, t: float, mode: str) -> None:
+        if not self or self[-1][1] != mode:
+            self.append((t, mode))
+            if self.sink is not None and hasattr(self.sink, 'mode'):
+                self.sink.mode(t, mode)
+
+
+def _run_sampled(robot: RobotInterface, ctrl, ref, s: dict, sink, progress,
+                 resets: list) -> RunResult:
+    T = robot.period
     N = int(round(s['duration'] / T))
     every = max(1, int(round(s['control_rate'] / s['record_rate'])))
     rec = _Recorder(N // every + 1, robot.n, ctrl.dim, sink)
+    modes = _Modes(sink)
+    done_resets = []
     c = ctrl.initial_state()
-    held = np.zeros(robot.n)
     report = max(1, N // 100)
     for k in range(N + 1):
         m = robot.measure()
         _check_state(m.t, m.q, m.qd)
+        modes.see(m.t, robot.mode)
+        while resets and resets[0] <= m.t + 1e-9:       # as /sim_robot/reset before command k
+            ok, message = robot.reset(m.t)
+            done_resets.append({'t': m.t, 'requested': resets.pop(0), 'success': ok,
+                                'message': message})
+            modes.see(m.t, robot.mode)
         x_des, xd_des = ref(m.t)
         ev, c_next = ctrl.step(T, m.q, m.qd, m.x, x_des, xd_des, c)
         u = ev.qd_c
@@ -176,13 +225,18 @@ def _run_sampled(robot: SimRobot, ctrl, ref, s: dict, sink, progress) -> RunResu
             rec(m, u, x_des, xd_des, c)
         if k == N:
             break
-        applied = u if s['delay_periods'] == 0 else held
-        held = u
-        robot.advance(applied, T)
+        if robot.delay:                 # the period's command is already known: as sim_robot
+            robot.step_period()         # integrates it while the controller computes
+            robot.accept(u, m.t)
+        else:
+            robot.accept(u, m.t)
+            robot.step_period()
+        modes.see(m.t, robot.mode)
         c = c_next
         if progress and k % report == 0:
             progress(robot.t, s['duration'])
-    return rec.result(ctrl.labels(), _info(robot, ctrl, s))
+    return rec.result(ctrl.labels(), _info(robot.sim, ctrl, s, firmware=robot.stats(),
+                                           resets=done_resets), modes)
 
 
 def _run_continuous(robot: SimRobot, ctrl, ref, s: dict, sink, progress) -> RunResult:
@@ -221,7 +275,7 @@ def _run_continuous(robot: SimRobot, ctrl, ref, s: dict, sink, progress) -> RunR
         if not np.all(np.isfinite(last['u'])):
             raise FloatingPointError(f'controller produced a non-finite command at t={t:.5f} s')
         if k % every == 0:
-            robot.t, robot.y, robot.u = t, y[:nP], last['u']
+            robot.set_state(t, y[:nP], last['u'])
             rec(robot.measure(), last['u'], last['x_des'], last['xd_des'], y[nP:].copy())
         if k == N:
             break
@@ -230,5 +284,5 @@ def _run_continuous(robot: SimRobot, ctrl, ref, s: dict, sink, progress) -> RunR
         y = ros2_step(f, solve, t, y, h, f0)
         if progress and k % report == 0:
             progress(t, s['duration'])
-    robot.y = y[:nP]
+    robot.set_state(N * h, y[:nP], last['u'])
     return rec.result(ctrl.labels(), _info(robot, ctrl, s, ros2_gamma=ROS2_GAMMA))

@@ -1,7 +1,12 @@
 """
-The black-box robot as one object: plant, hidden loop, vibration and tracker, built from the
-``sim_robot`` section of a config file.  The ROS node ``sim_robot`` and the offline closed loop
-both drive this class, so the ROS layer adds no behaviour.
+The black-box robot's hardware as one object: plant, hidden loop, joint brakes, vibration and
+sensors (tracker, effort), built from the ``sim_robot`` section of a config file.
+
+Its firmware (command validation, limits, hold and delay, the protective stop) is
+:class:`robot_vib_ctrl.core.robot_interface.RobotInterface`, which owns one of these; the
+offline sampled loop and the ROS node ``sim_robot`` both drive that, so the ROS layer adds no
+behaviour.  The continuous reference mode integrates the plant itself and hands the state back
+with :meth:`SimRobot.set_state`.
 """
 
 from dataclasses import dataclass
@@ -10,14 +15,20 @@ from typing import Any, Mapping
 import numpy as np
 from numpy.typing import NDArray
 
+from .brakes import Brakes, default_holding_torque
 from .inner_loops import make_inner_loop
 from .params import scalar, section, vector
 from .plant import Plant
 from .regressors import make_gamma
 from .robot import Robot, RobotDescription
+from .sensors import EffortSensor
 from .vibration import BaseVibration, VibrationParams
 
 FloatArray = NDArray[np.float64]
+
+
+class ControlPeriodError(ValueError):
+    """The control period is not a whole number of the robot's internal integration steps."""
 
 
 @dataclass
@@ -27,10 +38,11 @@ class Measurement:
     t: float
     q: FloatArray
     qd: FloatArray
-    effort: FloatArray
+    effort: FloatArray     # effort sensor reading (empty with effort_sensor.type none)
     x: FloatArray          # tracker reading (may be noisy)
     x_true: FloatArray     # ground truth
     xi: FloatArray         # ground truth
+    tau: FloatArray        # ground truth: the hidden loop's motor torque (0 while braked)
 
 
 class SimRobot:
@@ -41,7 +53,8 @@ class SimRobot:
     ----------
     params : mapping
         The ``sim_robot`` section: ``robot.*``, ``gamma``, ``inner_loop.*``, ``vibration.*``,
-        ``tracker.noise_std``, ``initial_q``, ``physics_dt``, ``seed``.
+        ``tracker.noise_std``, ``effort_sensor.*``, ``brakes.torque``, ``initial_q``,
+        ``physics_dt``, ``seed`` (``limits`` belongs to the firmware).
     seed : int, optional
         Overrides ``params['seed']``.
 
@@ -53,8 +66,8 @@ class SimRobot:
         self.joints = desc.joints
         n = self.n = desc.n
         self.seed = int(params.get('seed', 0) if seed is None else seed)
-        vib_rng, self._tracker_rng = (np.random.default_rng(s)
-                                      for s in np.random.SeedSequence(self.seed).spawn(2))
+        vib_rng, self._tracker_rng, effort_rng = (
+            np.random.default_rng(s) for s in np.random.SeedSequence(self.seed).spawn(3))
         self.vibration = BaseVibration(VibrationParams.from_mapping(section(params, 'vibration')),
                                        vib_rng)
         self.inner = make_inner_loop(section(params, 'inner_loop'), n, self.robot.gravity)
@@ -68,21 +81,57 @@ class SimRobot:
                              f'({self.physics_dt})')
         self.noise_std = scalar(section(params, 'tracker'), 'noise_std', 'tracker.', default=0.0,
                                 minimum=0.0)
+        self.effort_sensor = EffortSensor(section(params, 'effort_sensor'), n, effort_rng)
+        brakes = section(params, 'brakes')
+        unknown = sorted(f'sim_robot.brakes.{k}' for k in set(brakes) - {'torque'})
+        if unknown:
+            raise ValueError(f'unknown parameters {unknown}')
+        self.brakes = Brakes(vector(brakes, 'torque', n, 'sim_robot.brakes.', broadcast=True,
+                                    default=default_holding_torque(desc), minimum=0.0,
+                                    strict=True))
         q0 = vector(params, 'initial_q', n, 'sim_robot.', default=[0.0] * n)
         self.t, self._steps = 0.0, 0
         self._substeps: dict[float, int] = {}
         self.y = self.plant.initial_state(q0, np.zeros(n))
         self.u = np.zeros(n)      # command currently held by the hidden loop
 
+    @property
+    def braked(self) -> bool:
+        """True while the joint brakes are engaged (motors off, hidden loop frozen)."""
+        return self.brakes.engaged
+
     def measure(self) -> Measurement:
-        """Sensors at the current time (tracker noise drawn from the robot's own stream)."""
+        """Sensors at the current time (noise drawn from the robot's own streams)."""
         q, qd, s = (v.copy() for v in self.plant.split(self.y))
         x_true = self.robot.fk(q)
         x = x_true
         if self.noise_std:
             x = x_true + self.noise_std * self._tracker_rng.standard_normal(3)
-        return Measurement(self.t, q, qd, self.inner.torque(q, qd, s, self.u), x, x_true,
-                           self.vibration.xi(self.t))
+        tau = np.zeros(self.n) if self.braked else self.inner.torque(q, qd, s, self.u)
+        return Measurement(self.t, q, qd, self.effort_sensor(self.t, tau), x, x_true,
+                           self.vibration.xi(self.t), tau)
+
+    def set_state(self, t: float, y: FloatArray, qd_c: FloatArray) -> None:
+        """Take the plant state from an outside integrator (the continuous reference mode)."""
+        self.t, self.y, self.u = t, y, qd_c
+
+    def engage_brakes(self) -> None:
+        """Close the joint brakes and cut motor torque (:mod:`robot_vib_ctrl.core.brakes`)."""
+        self.brakes.engage(self.y[self.n:2 * self.n])
+
+    def release_brakes(self) -> None:
+        """
+        Open the brakes without a jump: the hidden loop first takes the load at the brake pose
+        (its state re-initialised as at t = 0, holding q against gravity), then the brakes open.
+        """
+        if not self.braked:
+            return
+        n = self.n
+        q = self.y[:n].copy()
+        self.y = np.concatenate([q, self.y[n:2 * n],
+                                 self.inner.initial_state(q, self.robot.gravity(q))])
+        self.u = np.zeros(n)
+        self.brakes.release()
 
     def n_substeps(self, period: float) -> int:
         """Physics steps in one period; the period must be a multiple of physics_dt."""
@@ -90,8 +139,8 @@ class SimRobot:
             return self._substeps[period]
         k = period / self.physics_dt
         if abs(k - round(k)) > 1e-6 or round(k) < 1:
-            raise ValueError(f'control period {period} s is not a multiple of physics_dt '
-                             f'{self.physics_dt} s')
+            raise ControlPeriodError(f'control period {period} s is not a multiple of '
+                                     f'physics_dt {self.physics_dt} s')
         self._substeps[period] = int(round(k))
         return self._substeps[period]
 
@@ -100,8 +149,21 @@ class SimRobot:
         self.u = np.asarray(qd_c, dtype=float)
         k = self.n_substeps(period)
         h = self.physics_dt
+        if self.braked:
+            self._advance_braked(k, h)
+            return
         self.plant.factor_W(self.y[:self.n], h)   # one W per period: a W-method allows it
         for _ in range(k):
             self.y = self.plant.step(self._steps * h, self.y, self.u, h)
             self._steps += 1
+        self.t = self._steps * h
+
+    def _advance_braked(self, k: int, h: float) -> None:
+        n = self.n
+        q, qd = self.y[:n].copy(), self.y[n:2 * n].copy()
+        for _ in range(k):
+            q, qd = self.brakes.step(self.robot, self.gamma, self.vibration.xi(self._steps * h),
+                                     q, qd, h)
+            self._steps += 1
+        self.y = np.concatenate([q, qd, self.y[2 * n:]])
         self.t = self._steps * h

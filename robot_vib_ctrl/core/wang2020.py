@@ -297,6 +297,9 @@ class WangObserverAdaptive:
         rate[sl['q_c_hat']] = u
         return Evaluation(u, rate, x_tilde, s, qdr)
 
+    #: continuous mode is not supported (see the module docstring)
+    continuous_time = False
+
     def feedthrough(self) -> FloatArray:
         """Continuous mode is not supported: raises ValueError (see the module docstring)."""
         raise ValueError(f"controller.type {self.name!r} supports run.mode 'sampled' only: "

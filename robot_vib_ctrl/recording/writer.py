@@ -226,6 +226,25 @@ class RunWriter:
             self._encoders[topic] = entry
         return entry[2], entry[3]
 
+    def write_string(self, topic, log_time_ns, text):
+        """
+        Write a std_msgs/msg/String (rare messages, e.g. the robot mode: serialised by rosbags).
+
+        Parameters
+        ----------
+        topic : str
+            Topic name.
+        log_time_ns : int
+            Log time [ns].
+        text : str
+            The ``data`` field.
+
+        """
+        store = get_typestore(Stores.ROS2_JAZZY)
+        msg = store.types['std_msgs/msg/String'](data=str(text))
+        self.write(topic, 'std_msgs/msg/String', log_time_ns,
+                   bytes(store.serialize_cdr(msg, 'std_msgs/msg/String')))
+
     def write_joint_state(self, topic, stamp_ns, names, position, velocity, effort):
         """
         Write a sensor_msgs/msg/JointState (frame_id '', log time = stamp).

@@ -114,7 +114,7 @@ class ControllerNode(PackageNode):
         self._errors = [None, None]              # |x - x_des| at the first and last step
         self.counters: Counter = Counter()
         if self.mode == 'realtime' and self.state_timeout > 0:
-            self.create_timer(min(self.state_timeout / 2, 0.05), self._check_stale)
+            self.create_wall_timer(min(self.state_timeout / 2, 0.05), self._check_stale)
         self.get_logger().info(f'{self.mode} mode, {self._ctrl.name}, joints '
                                f'{list(self.joints)}, period {self.period * 1e3:g} ms, '
                                f'reference from {self.reference}')
@@ -215,7 +215,7 @@ class ControllerNode(PackageNode):
         if self._pub_cmd.get_subscription_count() < 1:
             # the robot's command reader is not matched yet: a command now could be lost
             if self._retry is None:
-                self._retry = self.create_timer(POLL_PERIOD, self._try_lockstep)
+                self._retry = self.create_wall_timer(POLL_PERIOD, self._try_lockstep)
             return
         if self._retry is not None:
             self.destroy_timer(self._retry)

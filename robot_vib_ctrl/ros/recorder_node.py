@@ -135,7 +135,7 @@ class RecorderNode(PackageNode):
             if topic != T.JOINT_STATES:
                 self._subscribe(topic)
         self._t0 = time.monotonic()
-        self._gate = self.create_timer(POLL_PERIOD, self._poll_publishers)
+        self._gate = self.create_wall_timer(POLL_PERIOD, self._poll_publishers)
         self.get_logger().info(f'recording {topics} to {output}')
 
     def _subscribe(self, topic: str) -> None:
@@ -225,7 +225,7 @@ class RecorderNode(PackageNode):
         if not pending:
             self.finish(0)
         elif self._grace_timer is None:
-            self._grace_timer = self.create_timer(self.grace, self._on_grace)
+            self._grace_timer = self.create_wall_timer(self.grace, self._on_grace)
 
     def _on_grace(self) -> None:
         late = [t for t in self._subs if self._last_stamp[t] < self._end_ns - STAMP_TOLERANCE_NS]

@@ -120,12 +120,10 @@ class PackageNode(Node):
         self.priority = prio
         self.get_logger().info(f'all threads SCHED_FIFO, priority {prio}')
 
-    def create_timer(self, timer_period_sec, callback, callback_group=None, clock=None,
-                     **kwargs):
-        """Timers run on the steady wall clock unless told otherwise: start gates, watchdogs
-        and realtime ticks must not stand still with simulation time (``use_sim_time``)."""
-        return super().create_timer(timer_period_sec, callback, callback_group,
-                                    clock=clock or self._wall_clock, **kwargs)
+    def create_wall_timer(self, timer_period_sec, callback):
+        """A timer on the steady wall clock (rclcpp's name): start gates, watchdogs and
+        realtime ticks must not stand still with simulation time (``use_sim_time``)."""
+        return self.create_timer(timer_period_sec, callback, clock=self._wall_clock)
 
     def on_exit(self) -> None:
         """Called by :func:`run` once the executor has stopped, before the node is destroyed

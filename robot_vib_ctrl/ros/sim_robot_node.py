@@ -1,5 +1,6 @@
 """
-Node ``sim_robot``: the black-box arm (:class:`robot_vib_ctrl.core.sim.SimRobot`) on ROS 2.
+Node ``sim_robot``: the black-box arm (:class:`robot_vib_ctrl.core.robot_interface.RobotInterface`)
+on ROS 2.
 
 Publishes ``/clock``, ``/joint_states`` and ``/ee_position`` stamped with simulation time,
 subscribes ``/forward_velocity_controller/commands`` (joint velocities in the order of the
@@ -7,10 +8,11 @@ subscribes ``/forward_velocity_controller/commands`` (joint velocities in the or
 (parameter ``scenario`` + ``overrides``): the hidden loop, vibration and seed are never ROS
 parameters, topics or log lines.  The lockstep protocol is documented in docs/interfaces.md.
 
-Like a real arm it fails safe (:mod:`robot_vib_ctrl.ros.safety`): malformed commands are
-rejected and counted, never integrated; a command watchdog and the velocity/acceleration
-limits of ``sim_robot.limits`` stop it with a bounded deceleration and latch a fault, published
-on ``/sim_robot/robot_mode`` and cleared with the ``/sim_robot/reset`` service.
+The robot itself, firmware included (command validation, limits, watchdog stop ramp, brakes
+that hold the stop pose, reset, effort sensor), is the core's; this node adds transport and
+timing only: which wall-clock instant is a tick (realtime) or which command answers which
+state (lockstep), and how long the watchdog waits.  Faults go out on
+``/sim_robot/robot_mode``; ``/sim_robot/reset`` clears them.
 
 Run: ``ros2 run robot_vib_ctrl sim_robot --ros-args -p scenario:=ros`` or
 ``python -m robot_vib_ctrl.ros.sim_robot_node --ros-args -p scenario:=ros``.
@@ -34,17 +36,20 @@ from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 
 from .. import topics as T
-from ..analysis.metrics import percentiles
+from ..core.closed_loop import run_settings
+from ..core.robot_interface import RobotInterface
+from ..core.sim import ControlPeriodError
+from ..core.supervisor import DEFAULT_DECEL_LIMIT, Rejection, RobotMode, watchdog_minimum
+from ..core.tick_stats import percentiles
 from . import conversions as cv
-from . import safety
 from .parameters import private_overrides
 from .runtime import (COMMAND_QOS, NodeError, PackageNode, POLL_PERIOD,
                       STATE_PUB_QOS, descriptor, run)
 
 #: at the end of a run, wait at most this long for subscribers to acknowledge the last ticks [s]
 ACK_TIMEOUT = 10.0
-ROBOT_MODE = '/sim_robot/robot_mode'
-RESET = '/sim_robot/reset'
+ROBOT_MODE = T.ROBOT_MODE
+RESET = T.RESET
 #: the robot mode: latched (a late subscriber gets the current mode), reliable
 MODE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                       reliability=ReliabilityPolicy.RELIABLE,
@@ -57,9 +62,11 @@ REALTIME_COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20,
                                   durability=DurabilityPolicy.VOLATILE)
 #: rejected commands: one warning per this many seconds at most (with the counts)
 WARN_PERIOD = 1.0
-#: realtime: ticks per /sim_robot/tick_stats message (a publish costs ~0.1 ms: one per tick
-#: would take 5 % of a 2 ms period)
+#: realtime: ticks per /sim_robot/tick_stats message (one publish per tick would cost a
+#: noticeable share of a 2 ms period: docs/interfaces.md, Speed)
 TICK_STATS_BATCH = 100
+#: default command watchdog [s] (realtime: wall time since the last valid command)
+WATCHDOG_TIMEOUT = 0.05
 
 
 class SimRobotNode(PackageNode):
@@ -67,35 +74,19 @@ class SimRobotNode(PackageNode):
 
     def __init__(self, **kwargs):
         super().__init__('sim_robot', **kwargs)
-        from ..core.closed_loop import run_settings
-        from ..core.sim import SimRobot
         scenario = self.declare_scenario(hide_overrides=True)
         # --params-file / -p values of the hidden section are applied, never declared
         scenario['sim_robot'] = private_overrides(self, scenario['sim_robot'])
         try:
             settings = run_settings(scenario.get('run', {}))
-            self._robot = SimRobot(scenario['sim_robot'])
-            limits = safety.Limits.from_mapping(scenario['sim_robot'].get('limits', {}))
         except ValueError as exc:
             raise NodeError(f'invalid scenario: {exc}') from None
         self.mode = self.declare_mode()
-        self.joints = tuple(self._robot.joints)
-        n = self._robot.n
-        self.declare_parameter('joints', list(self.joints), descriptor(
-            'joint names, in the order of /joint_states and of the commands', read_only=True))
         self.period = self.declare_parameter('control_period', 1.0 / settings['control_rate'],
                                              descriptor(
             'command period [s]: one command is held (zero-order hold) for this long; a '
             'multiple of the internal integration step', read_only=True,
             float_range=(1e-5, 1.0))).value
-        try:
-            self._robot.n_substeps(self.period)
-        except ValueError:
-            raise NodeError(f'parameter control_period ({self.period} s) is not a multiple of '
-                            'the robot\'s internal integration step') from None
-        # warm-up: a throw-away copy advances once, so the compiled kernels are loaded before
-        # tick 0 (the first period of the real robot is no slower than the others)
-        SimRobot(scenario['sim_robot']).advance(np.zeros(n), self.period)
         self.delay = self.declare_parameter('delay_periods', settings['delay_periods'],
                                             descriptor(
             'lockstep: 0 applies the command of tick k during [t_k, t_k+1); 1 applies the '
@@ -107,12 +98,13 @@ class SimRobotNode(PackageNode):
         self.min_subscribers = self.declare_parameter('min_subscribers', 1, descriptor(
             'tick 0 waits until /joint_states and /ee_position have this many subscribers '
             '(e.g. 2: controller and recorder)', read_only=True, int_range=(0, 1000))).value
-        watchdog = self.declare_parameter('watchdog_timeout', 0.05, descriptor(
+        watchdog = self.declare_parameter('watchdog_timeout', WATCHDOG_TIMEOUT, descriptor(
             'command watchdog [s], armed by the first valid command: realtime, wall time since '
             'the last valid command; lockstep, wall time waiting for the command of the '
-            'current tick. On expiry the robot decelerates to rest and faults (0: off)',
-            float_range=(0.0, 10.0))).value
-        decel = self.declare_parameter('decel_limit', 20.0, descriptor(
+            'current tick. On expiry the robot decelerates, brakes and faults (0: off). '
+            'Writable; while RUNNING not below 2 control periods (at least 0.01 s)',
+            float_range=(0.0, 60.0))).value
+        decel = self.declare_parameter('decel_limit', DEFAULT_DECEL_LIMIT, descriptor(
             'deceleration of a stop [rad/s^2] on the fastest joint (watchdog, strict limits)',
             read_only=True, float_range=(1e-3, 1e6))).value
         self.stats_file = self.declare_parameter('stats_file', '', descriptor(
@@ -125,7 +117,25 @@ class SimRobotNode(PackageNode):
         self.ground_truth = self.declare_parameter('publish_ground_truth', False, descriptor(
             'also publish ground truth on /sim_robot/ground_truth/* (never seen by a controller)',
             read_only=True, type_=ParameterType.PARAMETER_BOOL)).value
-        self._sup = safety.Supervisor(n, self.period, limits, decel, watchdog)
+        try:
+            self._robot = RobotInterface(
+                scenario['sim_robot'], self.period,
+                delay_periods=self.delay if self.mode == 'lockstep' else 0,
+                watchdog_timeout=watchdog, decel_limit=decel)
+        except ControlPeriodError:
+            raise NodeError(f'parameter control_period ({self.period} s) is not a multiple of '
+                            'the robot\'s internal integration step') from None
+        except ValueError as exc:
+            raise NodeError(f'invalid scenario: {exc}') from None
+        if watchdog == 0:
+            self.get_logger().warn('watchdog_timeout 0: the command watchdog is off')
+        # warm-up: a throw-away copy advances once, so the compiled kernels are loaded before
+        # tick 0 (the first period of the real robot is no slower than the others)
+        RobotInterface(scenario['sim_robot'], self.period).step_period()
+        self.joints = self._robot.joints
+        n = self._robot.n
+        self.declare_parameter('joints', list(self.joints), descriptor(
+            'joint names, in the order of /joint_states and of the commands', read_only=True))
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         self._pub_clock = self.create_publisher(Clock, '/clock', STATE_PUB_QOS)
@@ -151,12 +161,6 @@ class SimRobotNode(PackageNode):
         self._ee_msg = PointStamped()
         self._ee_msg.header.frame_id = T.BASE_FRAME
         self._n = n
-        self._held = np.zeros(n)                 # u_{k-1} (delay 1), u_{-1} = 0
-        self._latest = np.zeros(n)               # realtime: newest valid command
-        self._latest_wall = None                 # realtime: when it was received
-        self._fresh = 0                          # valid commands since the previous tick
-        self._qd = np.zeros(n)                   # joint velocities of the last tick
-        self._k = 0                              # tick index of the state last published
         self._last_tick = (int(round(self.duration / self.period)) if self.duration > 0
                            else None)
         self._awaiting = False                   # lockstep: state k out, command k not in
@@ -164,61 +168,72 @@ class SimRobotNode(PackageNode):
         self._ticks_per_s = max(1, int(round(1.0 / self.period)))
         self._tick_wall = None                   # lockstep: when state k was published
         self._ignored = 0
-        self._superseded = 0
-        self._commands = 0
         self._t_start = None
+        self._gate_log = 0.0                     # when the start gate last said what it waits for
         self._freerun = None                     # lockstep: wall-clock ticks after a stop
         self._mode_sent = None
-        # statistics
-        self._tick_walls: list[float] = []       # realtime: wall time of every tick
-        self._fresh_flags: list[int] = []        # realtime: tick had a fresh command
-        self._ages: list[float] = []             # realtime: age of the held command [s]
-        self._tick_times: list[float] = []       # realtime: sim time of the state published
-        self._stats_sent = 0                     # realtime: ticks already on TICK_STATS
         self._waits: list[float] = []            # lockstep: wait for the command [s]
         self._reported = False
-        self._max_applied = 0.0                  # largest |command| the hidden loop held
         self._modes: queue.SimpleQueue = queue.SimpleQueue()
         self._mode_thread = threading.Thread(target=self._mode_writer, name='robot_mode',
                                              daemon=True)
         self._mode_thread.start()
         self._publish_mode()
-        self._gate = self.create_timer(POLL_PERIOD, self._poll_start)
+        self._gate = self.create_wall_timer(POLL_PERIOD, self._poll_start)
+        lim = self._robot.limits
         self.get_logger().info(
             f'{self.mode} mode, {n} joints, control period {self.period * 1e3:g} ms, '
-            f'delay {self.delay} period(s), limits {limits.velocity:g} rad/s, '
-            f'{limits.acceleration:g} rad/s^2 ({limits.policy}), watchdog {watchdog:g} s, '
-            f'stop deceleration {decel:g} rad/s^2; waiting for a command publisher, a /clock '
-            f'subscriber and {self.min_subscribers} /joint_states subscriber(s)')
+            f'delay {self.delay} period(s), limits {lim.velocity:g} rad/s, '
+            f'{lim.acceleration:g} rad/s^2 ({lim.policy}), watchdog {watchdog:g} s, '
+            f'stop deceleration {decel:g} rad/s^2, then brakes; waiting for peers')
 
     def _on_set_parameters(self, params) -> SetParametersResult:
         for p in params:
             if p.name == 'watchdog_timeout':
-                self._sup.watchdog_timeout = float(p.value)
+                try:
+                    line = self._robot.set_watchdog_timeout(float(p.value))
+                except ValueError as exc:
+                    self.get_logger().warn(f'parameter change refused: {exc}')
+                    return SetParametersResult(successful=False, reason=str(exc))
+                self.get_logger().info(f'parameter changed: {line}')
         return SetParametersResult(successful=True)
 
     # ------------------------------------------------------------------------- start gate
-    def _peers_ready(self) -> bool:
-        if self.mode == 'lockstep' and (
-                self._sub_cmd.get_publisher_count() < 1
-                or (self.clock_gate and self._pub_clock.get_subscription_count() < 1)):
-            return False
-        return (self._pub_js.get_subscription_count() >= self.min_subscribers
-                and self._pub_ee.get_subscription_count() >= self.min_subscribers)
+    def _missing_peers(self) -> list[str]:
+        """What tick 0 still waits for (empty: go)."""
+        missing = []
+        if self.mode == 'lockstep':
+            if self._sub_cmd.get_publisher_count() < 1:
+                missing.append(f'a publisher on {T.COMMANDS}')
+            if self.clock_gate and self._pub_clock.get_subscription_count() < 1:
+                missing.append('a /clock subscriber (the reference node)')
+        for pub in (self._pub_js, self._pub_ee):
+            have = pub.get_subscription_count()
+            if have < self.min_subscribers:
+                missing.append(f'{pub.topic_name} subscribers {have}/{self.min_subscribers}')
+        return missing
 
     def _poll_start(self) -> None:
-        if not self._peers_ready():
+        missing = self._missing_peers()
+        if missing:
+            now = time.monotonic()
+            if now - self._gate_log >= 1.0:
+                self._gate_log = now
+                self.get_logger().info('tick 0 waits for: ' + ', '.join(missing))
             return
         self.destroy_timer(self._gate)
         self._gate = None
         self._t_start = time.perf_counter()
         self.get_logger().info('peers connected: tick 0')
         self._publish_tick()
-        self._pipeline()
         if self.mode == 'realtime':
-            self.create_timer(self.period, self._on_realtime_tick)
+            self._robot.step_period()            # [t_0, t_1) with what it holds (nothing)
+            self._integrated = True
+            self.create_wall_timer(self.period, self._on_realtime_tick)
         else:
-            self.create_timer(POLL_PERIOD, self._check_lockstep_watchdog)
+            self._awaiting = True
+            self._pipeline()
+            self.create_wall_timer(POLL_PERIOD, self._check_lockstep_watchdog)
 
     # ------------------------------------------------------------------------------ ticks
     def _publish_tick(self) -> None:
@@ -226,7 +241,6 @@ class SimRobotNode(PackageNode):
         m = self._robot.measure()
         if not (np.all(np.isfinite(m.q)) and np.all(np.isfinite(m.qd))):
             raise NodeError(f'the simulation diverged: non-finite joint state at t={m.t:.4f} s')
-        self._qd = m.qd
         ns = cv.seconds_to_ns(m.t)
         stamp = cv.time_msg(ns)
         self._clock_msg.clock = stamp
@@ -246,19 +260,21 @@ class SimRobotNode(PackageNode):
         if self.ground_truth:
             self._pub_gt_x.publish(cv.point_msg(ns, m.x_true, T.BASE_FRAME))
             self._pub_gt_xi.publish(cv.vector3_msg(ns, m.xi, T.BASE_FRAME))
-        self._awaiting = True
         self._tick_wall = time.monotonic()
-        if self._k % self._ticks_per_s == 0 and self._k > 0:
+        k = self._robot.tick
+        if k % self._ticks_per_s == 0 and k > 0:
             self.get_logger().info(f'progress: t={m.t:.1f} s')     # the launcher's bar
 
     def _publish_mode(self) -> None:
-        mode = self._sup.mode
+        mode = self._robot.mode
         if mode == self._mode_sent:
             return
         self._mode_sent = mode
-        text = f'robot mode {mode} at t={self._k * self.period:.3f} s'
-        if mode == safety.RUNNING:
+        text = f'robot mode {mode} at t={self._robot.tick * self.period:.3f} s'
+        if self._robot.state is RobotMode.RUNNING:
             self.get_logger().info(text)
+        elif self._robot.state is RobotMode.FAULT:
+            self.get_logger().warn(f'{text}: brakes engaged, holding the stop pose')
         else:
             self.get_logger().warn(text)
         self._modes.put(mode)                   # published by _mode_writer
@@ -276,107 +292,89 @@ class SimRobotNode(PackageNode):
             except Exception:  # noqa: BLE001 - the node is being destroyed
                 return
 
-    def _integrate(self, target: np.ndarray) -> None:
-        """Integrate one period with the supervisor's command for ``target`` (not published)."""
-        applied = self._sup.step(target)
-        peak = float(np.max(np.abs(applied)))
-        if peak > self._max_applied:
-            self._max_applied = peak
-        if self._sup.state != safety.RUNNING and self.mode == 'lockstep' \
-                and self._freerun is None:       # a strict limit stopped it: tick on
-            self._freerun = self.create_timer(self.period, self._on_freerun_tick)
-        self._publish_mode()
-        self._robot.advance(applied, self.period)
+    def _integrate(self) -> None:
+        """Integrate the period of the tick last published (not published yet)."""
+        self._robot.step_period()
         self._integrated = True
+        self._publish_mode()
 
-    def _advance(self, target: np.ndarray) -> None:
-        """Publish the next tick, integrating the period with ``target`` first unless
-        :meth:`_pipeline` already did (with the same command)."""
+    def _advance(self) -> None:
+        """Publish the next tick, integrating the period first unless :meth:`_pipeline` did."""
         if not self._integrated:
-            self._integrate(target)
+            self._integrate()
         self._integrated = False
-        self._k += 1
         self._publish_tick()
 
     def _pipeline(self) -> None:
         """
-        Integrate the period that starts at the tick just published, before its end.
-
-        Lockstep with ``delay_periods: 1``: the command of that period, u_{k-1}, is known as
-        soon as tick k is out, so integrate it now, while the controller computes u_k; u_k then
-        only has to be stored and tick k+1 published.  Same calls, same order, same numbers as
-        without it (the offline sampled loop); physics and controller run in parallel.
-
-        Realtime: at the tick at wall time t_k the robot publishes its state x(t_k) (integrated
-        during the previous period), then integrates [t_k, t_k+1) with the newest command it
-        holds, which answers x(t_k-1) when it is fresh: one period of delay, as on a real arm,
-        and the controller has a whole period to answer.
+        Lockstep with ``delay_periods: 1``: the command of the period that starts at the tick
+        just published, u_{k-1}, is known as soon as tick k is out, so integrate it now, while
+        the controller computes u_k; u_k then only has to be accepted and tick k+1 published.
+        Same calls, same numbers as without it (the offline sampled loop makes them in this
+        order); physics and controller run in parallel.  Only while RUNNING: a reset may come
+        while a stopped robot waits for its command.
         """
-        if self._integrated or self._at_end() or self.done:
-            return
-        if self.mode == 'realtime':
-            self._integrate(self._latest)
-        elif (self.delay == 1 and self._sup.state == safety.RUNNING
-              and self._freerun is None):
-            self._integrate(self._held)
+        if (self.delay == 1 and not self._integrated and not self._at_end() and not self.done
+                and self._robot.running and self._freerun is None):
+            self._integrate()
 
     def _at_end(self) -> bool:
-        return self._last_tick is not None and self._k >= self._last_tick
+        return self._last_tick is not None and self._robot.tick >= self._last_tick
 
     # --------------------------------------------------------------------------- commands
     def _on_command(self, msg: Float64MultiArray) -> None:
         now = time.monotonic()
-        self._commands += 1
-        u = cv.float64_array_data(msg)
         if self.done:
             return
-        if (self.mode == 'lockstep' and self._sup.state == safety.RUNNING
-                and not self._awaiting):
+        u = cv.float64_array_data(msg)
+        if self.mode == 'lockstep' and not self._awaiting and self._freerun is None:
             self._ignored += 1
             self.get_logger().warn(
                 f'command received while no state is waiting for one (ignored; '
                 f'{self._ignored} so far): lockstep needs exactly one command per '
                 f'/joint_states', throttle_duration_sec=WARN_PERIOD)
             return
-        bad = self._sup.accept(u, now)
+        bad = self._robot.accept(u, now)
         if bad is not None:
-            counts = ', '.join(f'{k} {v}' for k, v in sorted(self._sup.rejected.items()))
-            self.get_logger().warn(
-                f'command rejected ({bad[1]}), not applied; rejected so far: {counts}',
-                throttle_duration_sec=WARN_PERIOD)
+            counts = ', '.join(f'{k} {v}' for k, v in sorted(self._robot.supervisor.rejected
+                                                               .items()))
+            self.get_logger().warn(f'command rejected ({bad[1]}), not applied; rejected so '
+                                   f'far: {counts}', throttle_duration_sec=WARN_PERIOD)
+            if bad[0] is not Rejection.NOT_RUNNING:
+                return                           # malformed: the tick keeps waiting
+        if self.mode == 'realtime' or self._freerun is not None:
             return
-        if self.mode == 'realtime':
-            if self._fresh:
-                self._superseded += 1
-            self._latest, self._latest_wall = u, now
-            self._fresh += 1
-            return
-        # lockstep: the command computed from state k
-        if self._k > 0:                          # tick 0 waits for the controller to start
+        # lockstep: the command computed from state k (or, while stopped, its answer)
+        if self._robot.tick > 0:                 # tick 0 waits for the controller to start
             self._waits.append(now - self._tick_wall)
         self._awaiting = False
         if self._at_end():
             self._finish_run()
             return
-        target = u if self.delay == 0 else self._held
-        self._held = u
-        self._advance(target)
+        self._advance()
+        self._awaiting = True
         self._pipeline()
 
     def _check_lockstep_watchdog(self) -> None:
-        if (self._awaiting and self._sup.state == safety.RUNNING and self._freerun is None
-                and not self.done
-                and self._sup.watchdog_expired(time.monotonic(), since=self._tick_wall)):
-            self._stop(f'watchdog: no valid command for tick {self._k} within '
-                       f'{self._sup.watchdog_timeout:g} s')
+        if not self._awaiting or self.done or self._freerun is not None:
+            return
+        robot, now = self._robot, time.monotonic()
+        timeout = robot.supervisor.watchdog_timeout
+        if robot.running:
+            if robot.watchdog(now, f'no valid command for tick {robot.tick} within '
+                                   f'{timeout:g} s', since=self._tick_wall):
+                self._publish_mode()
+                self._start_freerun()
+        elif timeout > 0 and now - self._tick_wall > timeout:
+            self._start_freerun()                # stopped, and nobody answers the ticks
 
-    def _stop(self, reason: str) -> None:
-        """Begin a stop; in lockstep the robot then ticks on the wall clock (it must move)."""
-        if self._sup.trip(reason):
-            self._publish_mode()
-            if self.mode == 'lockstep' and self._freerun is None:
-                self._awaiting = False
-                self._freerun = self.create_timer(self.period, self._on_freerun_tick)
+    def _start_freerun(self) -> None:
+        """Lockstep without a controller: the robot ticks on the wall clock (it must move:
+        the stop ramp, then the brakes) until a reset."""
+        self._awaiting = False
+        self.get_logger().warn('no controller answers the ticks: the robot ticks on the wall '
+                               'clock until /sim_robot/reset')
+        self._freerun = self.create_wall_timer(self.period, self._on_freerun_tick)
 
     def _on_freerun_tick(self) -> None:
         if self.done:
@@ -384,98 +382,70 @@ class SimRobotNode(PackageNode):
         if self._at_end():
             self._finish_run()
             return
-        self._advance(self._held)
+        self._advance()
 
     def _on_realtime_tick(self) -> None:
         if self.done:
             return
         now = time.monotonic()
-        if self._sup.watchdog_expired(now):
-            self._stop(f'watchdog: no valid command for {self._sup.watchdog_timeout:g} s')
-        measured = self._latest_wall is not None and self._sup.state == safety.RUNNING
-        if measured:
-            self._tick_walls.append(now)
-            self._fresh_flags.append(1 if self._fresh else 0)
-            self._ages.append(now - self._latest_wall)
-        self._fresh = 0
-        self._advance(self._latest)
-        if measured:
-            self._tick_times.append(self._robot.t)
-            if len(self._tick_times) - self._stats_sent >= TICK_STATS_BATCH:
-                self._publish_tick_stats()
-        self._pipeline()                         # [t_k, t_k+1) with the command held now
+        robot = self._robot
+        if robot.watchdog(now, f'no valid command for {robot.supervisor.watchdog_timeout:g} s'):
+            self._publish_mode()
+        self._advance()                          # x(t_k), integrated during [t_k-1, t_k)
+        robot.record_tick(now)
+        if robot.tick_stats.pending >= TICK_STATS_BATCH:
+            self._publish_tick_stats()
         if self._at_end():
             self._finish_run()
-
-    def _publish_tick_stats(self) -> None:
-        """Realtime: the measured ticks not sent yet as one labelled message on TICK_STATS:
-        ``t`` (sim time of the state the tick published), ``fresh`` (0/1), ``command_age`` [s],
-        ``tick_interval`` (wall s since the previous measured tick, NaN for the first).
-        Built only when someone subscribes (as /clock); otherwise these ticks are skipped."""
-        i, j = self._stats_sent, len(self._tick_times)
-        if self._pub_tick_stats is None or j == i:
             return
-        self._stats_sent = j
+        self._integrate()                        # [t_k, t_k+1) with the command held now
+
+    def _publish_tick_stats(self, final: bool = False) -> None:
+        """Realtime: the measured ticks not sent yet as one labelled message on TICK_STATS
+        (:class:`~robot_vib_ctrl.core.tick_stats.TickStats`).  Built only when someone
+        subscribes (as /clock); otherwise these ticks are skipped."""
+        segments = self._robot.tick_stats.batch(final=final)
+        if self._pub_tick_stats is None or segments is None:
+            return
         if self._pub_tick_stats.get_subscription_count() == 0:
             return
-        interval = np.diff(self._tick_walls[max(i - 1, 0):j])
-        if i == 0:
-            interval = np.concatenate(([np.nan], interval))
-        data = np.concatenate([self._tick_times[i:j], self._fresh_flags[i:j], self._ages[i:j],
-                               interval])
         self._pub_tick_stats.publish(cv.float64_array_msg(
-            data, [(label, j - i) for label in T.TICK_STATS_LABELS]))
+            np.concatenate([v for _, v in segments]), [(k, v.size) for k, v in segments]))
 
     # ------------------------------------------------------------------------------ reset
     def _on_reset(self, request, response):
-        ok, message = self._sup.reset(time.monotonic(), self._qd)
+        ok, message = self._robot.reset(time.monotonic())
         response.success, response.message = ok, message
         if ok:
             self.get_logger().info(f'reset: {message}')
         else:
             self.get_logger().warn(f'reset refused: {message}')
-        if ok:
-            self._latest = np.zeros(self._n)
-            self._held = np.zeros(self._n)
-            self._fresh = 0
-            self._publish_mode()
-            if self.mode == 'lockstep' and self._freerun is not None:
-                # back to lockstep: a new tick (the controller answered the old ones while
-                # the robot was faulted), then wait for its command
-                self.destroy_timer(self._freerun)
-                self._freerun = None
-                self._advance(np.zeros(self._n))
-                self._pipeline()
+            return response
+        self._publish_mode()
+        if self.mode == 'lockstep' and self._freerun is not None:
+            # back to lockstep: a new tick (the controller answered the old ones while the
+            # robot ticked on its own), then wait for its command
+            self.destroy_timer(self._freerun)
+            self._freerun = None
+            self._advance()
+            self._awaiting = True
+            self._pipeline()
         return response
 
     # ------------------------------------------------------------------------ end of run
     def stats(self) -> dict:
         """Timing statistics and counters (also the ``stats_file``)."""
         wall = time.perf_counter() - self._t_start if self._t_start is not None else 0.0
-        sim = self._k * self.period
+        sim = self._robot.tick * self.period
         out = {'mode': self.mode, 'realtime_priority': self.priority,
-               'control_period': self.period, 'ticks': self._k + 1,
+               'control_period': self.period, 'ticks': self._robot.tick + 1,
                'sim_time': sim, 'wall_time': wall,
                'real_time_factor': sim / wall if wall > 0 else None,
-               'commands_received': self._commands,
-               'rejected': dict(self._sup.rejected), 'rejected_total':
-               int(sum(self._sup.rejected.values())), 'ignored_lockstep': self._ignored,
-               'superseded': self._superseded, 'max_applied_command': self._max_applied,
-               'faults': list(self._sup.faults),
-               'robot_mode': self._sup.mode}
-        if self.mode == 'realtime':
-            walls = np.asarray(self._tick_walls)
-            dt = np.diff(walls) if walls.size > 1 else np.zeros(0)
-            out.update({
-                'measured_ticks': len(self._fresh_flags),
-                'fresh_ratio': (float(np.mean(self._fresh_flags)) if self._fresh_flags
-                                else None),
-                'command_age_s': percentiles(self._ages),
-                'tick_interval_error_s': percentiles(np.abs(dt - self.period)),
-                'late_ticks': int(np.sum(dt > 1.5 * self.period)),
-            })
-        else:
+               'ignored_lockstep': self._ignored, **self._robot.stats()}
+        if self.mode == 'lockstep':
             out['command_wait_s'] = percentiles(self._waits)
+        else:
+            out.update(self._robot.tick_stats.summary())
         return out
 
     def _summary(self, s: dict) -> str:
@@ -505,7 +475,7 @@ class SimRobotNode(PackageNode):
         # a destroyed writer drops what its readers have not acknowledged: let observers that
         # lag behind (the recorder) get the last ticks before the process exits
         self.done = True                        # no more ticks; finish() below ends the run
-        self._publish_tick_stats()              # realtime: the last batch
+        self._publish_tick_stats(final=True)    # realtime: the last batch
         pubs = [self._pub_clock, self._pub_js, self._pub_ee]
         if self.ground_truth:
             pubs += [self._pub_gt_x, self._pub_gt_xi]
@@ -521,10 +491,11 @@ class SimRobotNode(PackageNode):
     def on_exit(self) -> None:
         self._modes.put(None)                   # the last mode is out before the node goes
         self._mode_thread.join(timeout=2.0)
+        self._pub_mode.wait_for_all_acked(Duration(seconds=1.0))
         if self._t_start is not None:
             self._write_report()
-        if self._pub_tick_stats is not None and self._stats_sent < len(self._tick_times):
-            self._publish_tick_stats()          # stopped by a signal: the last batch
+        if self._pub_tick_stats is not None and self._robot.tick_stats.pending:
+            self._publish_tick_stats(final=True)    # stopped by a signal: the last batch
             self._pub_tick_stats.wait_for_all_acked(Duration(seconds=1.0))
 
 

@@ -17,7 +17,7 @@ def test_sim_robot_parameters_are_public_and_the_black_box_stays_hidden(context)
                          'duration', 'min_subscribers', 'watchdog_timeout', 'decel_limit',
                          'stats_file', 'wait_for_clock_subscriber', 'publish_ground_truth'}
         assert not node.has_parameter('overrides')      # it held a hidden value: undeclared
-        assert node._robot.seed == 7                     # ... but it was applied
+        assert node._robot.sim.seed == 7                     # ... but it was applied
         assert node.get_parameter('delay_periods').value == 0
         assert node.get_parameter('control_period').value == pytest.approx(1e-3)
         assert node.get_parameter('joints').value == [f'joint{i}' for i in range(1, 6)]
@@ -171,7 +171,7 @@ def test_params_file_reaches_the_sim_without_showing_its_hidden_section(params_f
     sim = SimRobotNode(context=params_file_context)
     ref = ReferenceNode(context=params_file_context)
     try:
-        assert sim._robot.physics_dt == pytest.approx(1e-4)   # paper.yaml (ros: 5e-4)
+        assert sim._robot.sim.physics_dt == pytest.approx(1e-4)   # paper.yaml (ros: 5e-4)
         hidden = ('seed', 'physics_dt', 'inner_loop.K_d', 'vibration.b', 'gamma', 'robot.mass')
         assert not any(sim.has_parameter(k) for k in hidden)
         assert ref.get_parameter('type').value == 'paper'

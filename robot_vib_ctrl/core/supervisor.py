@@ -1,9 +1,9 @@
 """
-The robot's safety supervisor (what a real arm's firmware does around its velocity interface).
+The robot's safety supervisor: what a closed arm's firmware does around its velocity interface.
 
-ROS-free and clock-free: every function takes the time it needs as an argument, so it is
-unit-tested without DDS (test/ros/test_safety.py).  ``sim_robot`` feeds it the commands it
-receives and asks it, once per control period, which command the hidden loop holds next.
+ROS-free and clock-free: every method takes the time it needs as an argument (wall time in
+realtime, simulation time offline), so the same object acts in the offline closed loop and in
+``sim_robot`` (through :class:`robot_vib_ctrl.core.robot_interface.RobotInterface`).
 
 Modes (published by ``sim_robot`` on ``/sim_robot/robot_mode``)::
 
@@ -13,10 +13,12 @@ Modes (published by ``sim_robot`` on ``/sim_robot/robot_mode``)::
 * A command is **rejected** (never integrated, counted by reason) if it has the wrong length,
   a non-finite value, or arrives while the robot is not RUNNING.
 * **Watchdog**: armed by the first valid command (and again after a reset); it trips when no
-  valid command came for ``watchdog_timeout`` (the node measures that wall time).
+  valid command came for ``watchdog_timeout``.  The reason names the malformed commands that
+  came instead, e.g. ``watchdog after 212 rejected commands (non-finite): ...``.
 * **Deceleration**: the command held when the stop began is ramped to zero with at most
   ``decel_limit`` [rad/s^2] on the fastest joint (the vector keeps its direction), one
-  control period at a time; at zero the fault latches and zero velocity is held.
+  control period at a time; at zero the fault latches (the robot interface then engages the
+  joint brakes, :mod:`robot_vib_ctrl.core.brakes`).
 * **Limits** (``sim_robot.limits``): ``velocity`` [rad/s] and ``acceleration`` [rad/s^2] of the
   command stream, per joint.  Policy ``shape`` (UR-like) scales the command vector down to the
   velocity limit, then its change over one period down to the acceleration limit; policy
@@ -25,6 +27,7 @@ Modes (published by ``sim_robot`` on ``/sim_robot/robot_mode``)::
 
 from collections import Counter
 from dataclasses import dataclass
+from enum import StrEnum
 from typing import Any, Mapping
 
 import numpy as np
@@ -32,21 +35,49 @@ from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
 
-RUNNING, DECELERATING, FAULT = 'RUNNING', 'DECELERATING', 'FAULT'
-POLICIES = ('shape', 'strict')
+
+class RobotMode(StrEnum):
+    """State of the command interface (the string is what ``/sim_robot/robot_mode`` starts
+    with)."""
+
+    RUNNING = 'RUNNING'
+    DECELERATING = 'DECELERATING'
+    FAULT = 'FAULT'
+
+
+class Rejection(StrEnum):
+    """Why a command was not integrated (the keys of :attr:`Supervisor.rejected`)."""
+
+    WRONG_LENGTH = 'wrong_length'
+    NON_FINITE = 'non_finite'
+    NOT_RUNNING = 'not_running'
+    LIMIT = 'limit'
+
+
+class LimitPolicy(StrEnum):
+    """``shape``: scale the command down (UR-like); ``strict``: reject it and stop (Franka)."""
+
+    SHAPE = 'shape'
+    STRICT = 'strict'
+
 
 #: defaults of ``sim_robot.limits``: above what the shipped scenarios command (the 'ros'
 #: controller limits |qd_c| to 1.5 rad/s, steps from 0 to 1.5 rad/s at tick 0, i.e. 1500
 #: rad/s^2 at 1 kHz, and later changes it by < 18 rad/s^2), so by default they never act
 DEFAULT_VELOCITY = 3.14
 DEFAULT_ACCELERATION = 2000.0
+#: deceleration of a stop on the fastest joint [rad/s^2]
+DEFAULT_DECEL_LIMIT = 20.0
 #: a joint slower than this [rad/s] counts as at rest (reset); above the joint motion that the
 #: base vibration of the shipped scenarios causes in an arm holding still (~0.07 rad/s)
 REST_VELOCITY = 0.2
+#: the smallest watchdog timeout accepted while RUNNING [s]: this, or two control periods
+WATCHDOG_MIN = 0.01
 
-# rejection reasons (the keys of Supervisor.rejected)
-WRONG_LENGTH, NON_FINITE, NOT_RUNNING, LIMIT = 'wrong_length', 'non_finite', 'not_running', \
-    'limit'
+
+def watchdog_minimum(period: float) -> float:
+    """Smallest ``watchdog_timeout`` [s] a RUNNING robot accepts: 2 periods, >= 10 ms."""
+    return max(WATCHDOG_MIN, 2.0 * period)
 
 
 @dataclass(frozen=True)
@@ -55,10 +86,11 @@ class Limits:
 
     velocity: float = DEFAULT_VELOCITY
     acceleration: float = DEFAULT_ACCELERATION
-    policy: str = 'shape'
+    policy: LimitPolicy = LimitPolicy.SHAPE
 
     @classmethod
-    def from_mapping(cls, p: Mapping[str, Any], prefix: str = 'sim_robot.limits.') -> 'Limits':
+    def from_mapping(cls, p: Mapping[str, Any] | None,
+                     prefix: str = 'sim_robot.limits.') -> 'Limits':
         """From the ``limits`` mapping of the sim_robot section (missing keys: defaults)."""
         p = dict(p or {})
         unknown = set(p) - {'velocity', 'acceleration', 'policy'}
@@ -75,19 +107,19 @@ class Limits:
             if not np.isfinite(v) or v <= 0:
                 raise ValueError(f'parameter {prefix}{key} must be > 0, got {v!r}')
             out[key] = v
-        policy = p.get('policy', 'shape')
-        if policy not in POLICIES:
+        policy = p.get('policy', LimitPolicy.SHAPE)
+        if policy not in tuple(LimitPolicy):
             raise ValueError(f"parameter {prefix}policy must be 'shape' or 'strict', got "
                              f'{policy!r}')
-        return cls(out['velocity'], out['acceleration'], policy)
+        return cls(out['velocity'], out['acceleration'], LimitPolicy(policy))
 
 
-def check_command(u: FloatArray, n: int) -> tuple[str, str] | None:
+def check_command(u: FloatArray, n: int) -> tuple[Rejection, str] | None:
     """``(reason, message)`` if a command is malformed (length, non-finite), else None."""
     if u.size != n:
-        return WRONG_LENGTH, f'{u.size} values, expected {n}'
+        return Rejection.WRONG_LENGTH, f'{u.size} values, expected {n}'
     if not np.all(np.isfinite(u)):
-        return NON_FINITE, 'a non-finite value (NaN or inf)'
+        return Rejection.NON_FINITE, 'a non-finite value (NaN or inf)'
     return None
 
 
@@ -125,6 +157,18 @@ def decelerate(u: FloatArray, decel_limit: float, period: float) -> FloatArray:
     return u * (1.0 - step / peak)
 
 
+def rejection_summary(counts: Mapping[str, int]) -> str:
+    """``'212 rejected commands (non-finite)'``, ``'3 rejected commands (2 non-finite, 1 wrong
+    length)'``; '' for none."""
+    total = sum(counts.values())
+    if not total:
+        return ''
+    kinds = [(k, v) for k, v in sorted(counts.items()) if v]
+    what = (kinds[0][0].replace('_', '-') if len(kinds) == 1
+            else ', '.join(f'{v} {k.replace("_", " ")}' for k, v in kinds))
+    return f'{total} rejected command{"s" if total != 1 else ""} ({what})'
+
+
 class Supervisor:
     """
     State machine of the robot's command interface (no clock of its own, no ROS).
@@ -144,54 +188,87 @@ class Supervisor:
     """
 
     def __init__(self, n: int, period: float, limits: Limits = Limits(),
-                 decel_limit: float = 20.0, watchdog_timeout: float = 0.05):
+                 decel_limit: float = DEFAULT_DECEL_LIMIT, watchdog_timeout: float = 0.0):
         if decel_limit <= 0 or not np.isfinite(decel_limit):
             raise ValueError(f'decel_limit must be > 0, got {decel_limit!r}')
+        if watchdog_timeout < 0 or not np.isfinite(watchdog_timeout):
+            raise ValueError(f'watchdog_timeout must be >= 0, got {watchdog_timeout!r}')
         self.n, self.period, self.limits = n, float(period), limits
         self.decel_limit = float(decel_limit)
         self.watchdog_timeout = float(watchdog_timeout)
-        self.state, self.reason = RUNNING, ''
+        self.state, self.reason = RobotMode.RUNNING, ''
         self.applied = np.zeros(n)          # command the hidden loop holds now
         self.last_valid: float | None = None   # time of the last valid command (None: disarmed)
         self.last_bad: float | None = None     # time of the last malformed command
         self.rejected: Counter = Counter()
+        self._since_valid: Counter = Counter()   # malformed since the last valid command
         self.faults: list[str] = []
 
     @property
     def mode(self) -> str:
         """'RUNNING', 'DECELERATING: <reason>' or 'FAULT: <reason>'."""
-        return self.state if self.state == RUNNING else f'{self.state}: {self.reason}'
+        return (str(self.state) if self.state is RobotMode.RUNNING
+                else f'{self.state}: {self.reason}')
+
+    @property
+    def running(self) -> bool:
+        """True while commands are accepted and integrated."""
+        return self.state is RobotMode.RUNNING
 
     # ------------------------------------------------------------------------- commands
-    def accept(self, u: FloatArray, now: float) -> tuple[str, str] | None:
+    def accept(self, u: FloatArray, now: float) -> tuple[Rejection, str] | None:
         """Validate a received command; ``(reason, message)`` if it is rejected."""
         bad = check_command(u, self.n)
         if bad is not None:
             self.last_bad = now
-        elif self.state != RUNNING:
-            bad = NOT_RUNNING, f'robot is {self.mode}'
+            self._since_valid[bad[0]] += 1
+        elif self.state is not RobotMode.RUNNING:
+            bad = Rejection.NOT_RUNNING, f'robot is {self.mode}'
         if bad is not None:
             self.rejected[bad[0]] += 1
             return bad
         self.last_valid = now
+        self._since_valid.clear()
         return None
+
+    def set_watchdog_timeout(self, value: float) -> str:
+        """Change the watchdog at runtime; returns a log line, raises ValueError if refused:
+        below :func:`watchdog_minimum` (or 0, off) while RUNNING."""
+        value = float(value)
+        if not np.isfinite(value) or value < 0:
+            raise ValueError(f'watchdog_timeout must be >= 0, got {value!r}')
+        least = watchdog_minimum(self.period)
+        if self.state is RobotMode.RUNNING and value < least:
+            what = 'would switch the watchdog off' if value == 0 else f'is below {least:g} s'
+            raise ValueError(f'watchdog_timeout {value:g} s refused while the robot is '
+                             f'RUNNING: it {what} (2 control periods, at least '
+                             f'{WATCHDOG_MIN:g} s)')
+        old, self.watchdog_timeout = self.watchdog_timeout, value
+        return f'watchdog_timeout {old:g} s -> {value:g} s ({self.mode})'
 
     def watchdog_expired(self, now: float, since: float | None = None) -> bool:
         """True if the watchdog is armed and nothing valid came for ``watchdog_timeout``
         (measured from ``since``, default the last valid command)."""
-        if self.watchdog_timeout <= 0 or self.last_valid is None or self.state != RUNNING:
+        if (self.watchdog_timeout <= 0 or self.last_valid is None
+                or self.state is not RobotMode.RUNNING):
             return False
         ref = self.last_valid if since is None else max(since, self.last_valid)
         return now - ref > self.watchdog_timeout
 
+    def watchdog_reason(self, detail: str) -> str:
+        """The reason of a watchdog stop, with the malformed commands that came instead:
+        ``watchdog after 212 rejected commands (non-finite): <detail>``."""
+        cause = rejection_summary(self._since_valid)
+        return f'watchdog after {cause}: {detail}' if cause else f'watchdog: {detail}'
+
     def trip(self, reason: str) -> bool:
         """Begin a stop (RUNNING -> DECELERATING); False if already stopping or faulted."""
-        if self.state != RUNNING:
+        if self.state is not RobotMode.RUNNING:
             return False
-        self.state, self.reason = DECELERATING, reason
+        self.state, self.reason = RobotMode.DECELERATING, reason
         self.faults.append(reason)
         if not np.any(self.applied):
-            self.state = FAULT
+            self.state = RobotMode.FAULT
         return True
 
     def step(self, target: FloatArray) -> FloatArray:
@@ -201,8 +278,8 @@ class Supervisor:
         RUNNING: ``target`` through the limits (strict: a violation rejects it and starts a
         stop); DECELERATING: the ramp; FAULT: zero.
         """
-        if self.state == RUNNING:
-            if self.limits.policy == 'shape':
+        if self.state is RobotMode.RUNNING:
+            if self.limits.policy is LimitPolicy.SHAPE:
                 self.applied = shape(np.asarray(target, dtype=float), self.applied,
                                      self.limits, self.period)
                 return self.applied
@@ -210,12 +287,12 @@ class Supervisor:
             if why is None:
                 self.applied = np.array(target, dtype=float)
                 return self.applied
-            self.rejected[LIMIT] += 1
+            self.rejected[Rejection.LIMIT] += 1
             self.trip(why)
-        if self.state == DECELERATING:
+        if self.state is RobotMode.DECELERATING:
             self.applied = decelerate(self.applied, self.decel_limit, self.period)
             if not np.any(self.applied):
-                self.state = FAULT
+                self.state = RobotMode.FAULT
             return self.applied
         self.applied = np.zeros(self.n)
         return self.applied
@@ -226,9 +303,9 @@ class Supervisor:
         Leave FAULT (the ``/sim_robot/reset`` service); refused while something bad persists:
         still decelerating, joints not at rest, or malformed commands still arriving.
         """
-        if self.state == RUNNING:
+        if self.state is RobotMode.RUNNING:
             return True, 'robot is RUNNING: nothing to reset'
-        if self.state == DECELERATING:
+        if self.state is RobotMode.DECELERATING:
             return False, f'robot is still decelerating ({self.reason})'
         speed = float(np.max(np.abs(qd))) if np.size(qd) else 0.0
         if not np.isfinite(speed) or speed > REST_VELOCITY:
@@ -239,7 +316,8 @@ class Supervisor:
             return False, (f'malformed commands are still arriving (last one '
                            f'{now - self.last_bad:.3f} s ago)')
         old = self.reason
-        self.state, self.reason = RUNNING, ''
+        self.state, self.reason = RobotMode.RUNNING, ''
         self.applied = np.zeros(self.n)
         self.last_valid = None              # re-armed by the next valid command
-        return True, f'fault cleared ({old}): RUNNING, holding zero velocity'
+        self._since_valid.clear()
+        return True, f'fault cleared ({old}): RUNNING, brakes hold until the first command'

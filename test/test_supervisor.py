@@ -1,10 +1,12 @@
-"""The robot's safety supervisor (robot_vib_ctrl.ros.safety): pure functions, no DDS."""
+"""The robot's safety supervisor (robot_vib_ctrl.core.supervisor): pure functions, no DDS."""
 
 import numpy as np
 import pytest
 
-from robot_vib_ctrl.ros import safety
-from robot_vib_ctrl.ros.safety import FAULT, RUNNING, Limits, Supervisor
+from robot_vib_ctrl.core import supervisor as safety
+from robot_vib_ctrl.core.supervisor import Limits, Rejection, RobotMode, Supervisor
+
+FAULT, RUNNING = RobotMode.FAULT, RobotMode.RUNNING
 
 T = 1e-3
 
@@ -23,10 +25,10 @@ def test_limits_from_mapping_defaults_and_errors():
 
 def test_malformed_commands_are_rejected_and_counted_never_applied():
     sup = Supervisor(3, T)
-    assert sup.accept(np.array([np.nan, 0, 0]), 0.0)[0] == safety.NON_FINITE
-    assert sup.accept(np.array([np.inf, 0, 0]), 0.0)[0] == safety.NON_FINITE
-    assert sup.accept(np.zeros(4), 0.0)[0] == safety.WRONG_LENGTH
-    assert sup.rejected == {safety.NON_FINITE: 2, safety.WRONG_LENGTH: 1}
+    assert sup.accept(np.array([np.nan, 0, 0]), 0.0)[0] == Rejection.NON_FINITE
+    assert sup.accept(np.array([np.inf, 0, 0]), 0.0)[0] == Rejection.NON_FINITE
+    assert sup.accept(np.zeros(4), 0.0)[0] == Rejection.WRONG_LENGTH
+    assert sup.rejected == {Rejection.NON_FINITE: 2, Rejection.WRONG_LENGTH: 1}
     assert sup.last_valid is None                     # the watchdog is not armed by them
     assert sup.accept(np.array([0.1, 0, 0]), 0.0) is None
     assert sup.last_valid == 0.0
@@ -54,8 +56,8 @@ def test_strict_policy_rejects_and_stops():
     sup.step(np.array([0.005, 0.0]))
     assert sup.state == RUNNING
     sup.step(np.array([0.5, 0.0]))                    # 495 rad/s^2 > 10
-    assert sup.state == FAULT or sup.mode.startswith('DECELERATING')
-    assert 'acceleration limit' in sup.reason and sup.rejected[safety.LIMIT] == 1
+    assert sup.state == FAULT          # the last held command was below one ramp step
+    assert 'acceleration limit' in sup.reason and sup.rejected[Rejection.LIMIT] == 1
     assert np.all(np.abs(sup.applied) <= 0.005)       # the violating command never held
 
 
@@ -77,7 +79,7 @@ def test_watchdog_decelerates_with_bounded_rate_then_latches_fault():
     assert steps == 50                                # 1 rad/s at 20 rad/s^2: 50 ms
     assert sup.mode == 'FAULT: watchdog: test'
     np.testing.assert_array_equal(sup.step(np.ones(2)), 0.0)
-    assert sup.accept(np.ones(2), 1.0)[0] == safety.NOT_RUNNING
+    assert sup.accept(np.ones(2), 1.0)[0] == Rejection.NOT_RUNNING
 
 
 def test_reset_refuses_while_something_bad_persists():
