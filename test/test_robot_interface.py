@@ -224,7 +224,7 @@ def test_realtime_tick_statistics_batches_and_summary():
     assert len(robot.tick_stats) == 0
     wall, batches = 0.0, []
     for k in range(250):
-        m = robot.measure()
+        robot.measure()
         if k % 3:                                          # every third tick without a command
             robot.accept(np.zeros(5), wall)
         wall += T + (0.0006 if k == 100 else 0.0)               # one late tick

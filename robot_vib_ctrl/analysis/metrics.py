@@ -10,9 +10,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-# the realtime freshness summary is the robot's own (core), so a report and sim_robot agree
-from ..core.tick_stats import percentiles, tick_stats_metrics  # noqa: F401 - re-exported
-
 FloatArray = NDArray[np.float64]
 
 TRANSIENT_S = 2.0     # "t <= 2 s" of Sec. V.1

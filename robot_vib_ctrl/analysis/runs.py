@@ -14,7 +14,8 @@ from numpy.typing import NDArray
 
 from .. import topics as T
 from ..recording import read_run, RunFileError
-from .metrics import tick_stats_metrics, tracking_metrics
+from ..core.tick_stats import tick_stats_metrics   # the robot's own summary: report == sim
+from .metrics import tracking_metrics
 
 FloatArray = NDArray[np.float64]
 

@@ -6,7 +6,10 @@ Start the ROS nodes of a scenario as separate processes, without ``ros2 launch``
 output to ``<logdir>/<node>.log``, with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and the
 given ``ROS_DOMAIN_ID``.  In lockstep the sim exits by itself after ``duration`` simulated
 seconds and the recorder once it has everything; the others are then stopped by pid (SIGINT,
-SIGKILL after ``stop_timeout``).  Every child is stopped on any error or timeout.
+SIGKILL after ``stop_timeout``).  Every child is stopped on any error or timeout: the loop's
+nodes first, then the recorder, so it still gets what they said last (the sim's last tick
+statistics, the robot mode).  The sim writes its statistics to ``<logdir>/sim_robot.json`` and
+the children's pids go to ``<logdir>/pids.json``.
 """
 
 from dataclasses import dataclass, field
@@ -46,7 +49,9 @@ class LaunchResult:
     wall_time: float               # from the first start to the last exit [s]
     real_time_factor: float | None  # simulated / wall time of the lockstep loop (sim's report)
     killed: list = field(default_factory=list)   # nodes that needed SIGKILL
+    stopped: list = field(default_factory=list)  # nodes the launcher stopped (still running)
     timed_out: bool = False
+    robot: dict = field(default_factory=dict)    # the sim's statistics (robot_mode, faults...)
 
     @property
     def ok(self) -> bool:
@@ -76,7 +81,7 @@ def write_params(path: Path, scenario: str, overrides: list[str], duration: floa
                  mode: str = 'lockstep', record_dir: Path | None = None,
                  ground_truth: bool = False, adaptive_state: bool = True,
                  reference: str = 'topics', node_params: dict | None = None,
-                 priority: int = 0) -> Path:
+                 priority: int = 0, sim_stats: Path | None = None) -> Path:
     """The parameter file of all nodes (``node: ros__parameters:`` blocks); ``priority`` is
     the ``realtime_priority`` of the loop's nodes (not the recorder's); ``node_params``
     adds ``{node: {parameter: value}}``."""
@@ -92,12 +97,13 @@ def write_params(path: Path, scenario: str, overrides: list[str], duration: floa
                             publish_ground_truth=bool(ground_truth),
                             wait_for_clock_subscriber=reference != 'internal',
                             **({'watchdog_timeout': LOCKSTEP_WATCHDOG} if mode == 'lockstep'
-                               else {})),
+                               else {}),
+                            **({'stats_file': str(sim_stats)} if sim_stats else {})),
         'reference': common(),
         'controller': common(reference=reference),
     }
     if record_dir is not None:
-        topics = [T.JOINT_STATES, T.EE_POSITION, T.X_DES, T.XD_DES, T.COMMANDS]
+        topics = [T.JOINT_STATES, T.EE_POSITION, T.X_DES, T.XD_DES, T.COMMANDS, T.ROBOT_MODE]
         if adaptive_state:
             topics.append(T.ADAPTIVE_STATE)
         if ground_truth:
@@ -130,9 +136,11 @@ def _sim_progress(log: Path) -> float | None:
     return float(found[-1]) if found else None
 
 
-def _stop(procs: dict, names, timeout: float) -> list:
-    """SIGINT the named running children, SIGKILL those still alive after ``timeout``."""
+def _stop(procs: dict, names, timeout: float, stopped: list) -> list:
+    """SIGINT the named running children (appended to ``stopped``), SIGKILL those still alive
+    after ``timeout``; returns the names that needed SIGKILL."""
     alive = [n for n in names if procs[n].poll() is None]
+    stopped += alive
     for n in alive:
         procs[n].send_signal(signal.SIGINT)
     deadline = time.monotonic() + timeout
@@ -197,18 +205,21 @@ def launch(scenario: str = 'ros', overrides: list[str] | None = None, duration: 
     run_dir = logdir / 'run' if record else None
     if run_dir is not None and run_dir.is_dir() and any(run_dir.iterdir()):
         raise ValueError(f'{run_dir} already holds a run: give a new logdir')
+    from ..core.closed_loop import make_controller
     from ..core.scenario import load_scenario
-    controller = load_scenario(scenario, list(overrides or []))['controller']  # fail early
+    controller = make_controller(load_scenario(scenario, list(overrides or []))['controller'])
+    sim_stats = logdir / 'sim_robot.json'
+    sim_stats.unlink(missing_ok=True)
     params = write_params(logdir / 'params.yaml', str(scenario), list(overrides or []),
                           duration, mode=mode, record_dir=run_dir, ground_truth=ground_truth,
-                          adaptive_state=controller.get('type', 'adaptive_nn') == 'adaptive_nn',
-                          reference=reference, node_params=node_params, priority=priority)
+                          adaptive_state=bool(controller.labels()), reference=reference,
+                          node_params=node_params, priority=priority, sim_stats=sim_stats)
     env = node_env(env_domain_id, logdir)
     names = (('recorder',) if record else ()) + tuple(
         n for n in NODES if not (n == 'reference' and reference == 'internal'))
     timeout = 60.0 + 20.0 * duration if timeout is None else timeout
     procs: dict[str, subprocess.Popen] = {}
-    killed, timed_out = [], False
+    killed, stopped, timed_out = [], [], False
     t0 = time.monotonic()
     try:
         for name in names:
@@ -218,6 +229,7 @@ def launch(scenario: str = 'ros', overrides: list[str] | None = None, duration: 
                      '--params-file', str(params)],
                     stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=env,
                     cwd=str(logdir), start_new_session=True)
+        (logdir / 'pids.json').write_text(json.dumps({n: p.pid for n, p in procs.items()}))
         deadline = t0 + timeout
         # the run is over when the sim (and the recorder) have exited by themselves
         finishers = ['sim_robot'] + (['recorder'] if record else [])
@@ -235,13 +247,19 @@ def launch(scenario: str = 'ros', overrides: list[str] | None = None, duration: 
         else:
             timed_out = True
     finally:
-        killed = _stop(procs, list(procs), stop_timeout)
+        # the loop first: the recorder still takes what they say last (tick stats, mode)
+        killed = _stop(procs, [n for n in procs if n != 'recorder'], stop_timeout, stopped)
+        killed += _stop(procs, [n for n in procs if n == 'recorder'], stop_timeout, stopped)
     wall = time.monotonic() - t0
     match = _RTF.findall((logdir / 'sim_robot.log').read_text(errors='replace'))
+    try:
+        robot = json.loads(sim_stats.read_text())
+    except (FileNotFoundError, ValueError):
+        robot = {}
     return LaunchResult(returncodes={n: p.returncode for n, p in procs.items()},
                         logdir=logdir, run_dir=run_dir, wall_time=wall,
                         real_time_factor=float(match[-1]) if match else None,
-                        killed=killed, timed_out=timed_out)
+                        killed=killed, stopped=stopped, timed_out=timed_out, robot=robot)
 
 
 # ------------------------------------------------------------------------ command line
@@ -303,14 +321,16 @@ def cli_main(args) -> int:
         update(duration, duration)
     bar.close()
     for name, code in res.returncodes.items():
-        print(f'{name:<12}exit {code}{"  (SIGKILLed)" if name in res.killed else ""}')
-        if code not in (0, None):
-            print('\n'.join('    ' + line for line in res.log(name).splitlines()[-5:]))
+        how = ('  (SIGKILLed by the launcher)' if name in res.killed else
+               '  (stopped by the launcher)' if name in res.stopped and code else '')
+        print(f'{name:<12}exit {exit_text(code)}{how}')
     rtf = f'{res.real_time_factor:.2f}' if res.real_time_factor is not None else 'n/a'
     print(f'{"wall time":<12}{res.wall_time:.2f} s, real-time factor of the loop {rtf}')
     print(f'{"logs":<12}{res.logdir}')
-    if res.timed_out:
-        print('timed out', file=sys.stderr)
+    if res.ok and res.robot.get('faults'):
+        print(f'{"robot":<12}{res.robot["robot_mode"]} (faults: {res.robot["faults"]})')
+    if not res.ok:
+        print(failure_report(res), file=sys.stderr)
     if res.run_dir is not None and res.ok:
         from ..analysis.metrics import format_metrics
         from ..analysis.runs import file_metrics, load_run
@@ -319,3 +339,45 @@ def cli_main(args) -> int:
         print(format_metrics(metrics))
         print(f'{"run file":<12}{res.run_dir}  (robot_vib_ctrl report {res.run_dir})')
     return 0 if res.ok else 1
+
+
+def exit_text(code: int | None) -> str:
+    """``0``, ``1``, ``-9 (SIGKILL)``; ``None``: still running."""
+    if code is None:
+        return 'none (still running)'
+    if code < 0:
+        try:
+            return f'{code} ({signal.Signals(-code).name})'
+        except ValueError:
+            pass
+    return str(code)
+
+
+def failure_report(res: LaunchResult) -> str:
+    """What went wrong in a launch, for a person: the node(s) that died or failed with their
+    exit status and last log lines, the robot's mode and faults, and the run file."""
+    lines = ['', 'the run did not complete:']
+    if res.timed_out:
+        lines.append(f'  timed out after {res.wall_time:.1f} s of wall time')
+    for name, code in res.returncodes.items():
+        if code not in (0, None) and name not in res.stopped:      # it ended by itself
+            lines.append(f'  {name} exited with {exit_text(code)}; its last log lines '
+                         f'({res.logdir / (name + ".log")}):')
+            lines += ['      ' + line for line in res.log(name).splitlines()[-4:]]
+    robot = res.robot
+    if robot:
+        mode = robot.get('robot_mode', '?')
+        lines.append(f'  robot mode at the end: {mode}')
+        for fault in robot.get('faults', []):
+            lines.append(f'  robot fault: {fault}')
+        if robot.get('rejected_total'):
+            lines.append(f'  rejected commands: {robot["rejected"]}')
+    else:
+        lines.append('  the robot wrote no statistics (it did not start, or was killed)')
+    if res.run_dir is not None:
+        recorder = res.returncodes.get('recorder')
+        lines.append(f'  run file: {res.run_dir} (recorder exit {exit_text(recorder)})')
+        out = res.run_dir.with_name(res.run_dir.name + '-recovered')
+        lines.append(f'  if it does not open: robot_vib_ctrl recover {res.run_dir} --out {out}')
+        lines.append(f'  to look at it:       robot_vib_ctrl report {res.run_dir}')
+    return '\n'.join(lines)

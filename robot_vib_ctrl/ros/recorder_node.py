@@ -8,7 +8,11 @@ one (commands, adaptive state) at the stamp of the ``/joint_states`` it answers,
 lockstep the i-th message at the i-th joint-state stamp (docs/interfaces.md), in realtime at
 the latest joint-state stamp.  So :func:`robot_vib_ctrl.recording.read_run` reads a ROS run
 exactly like an offline one.  A ``/sim_robot/tick_stats`` batch (realtime only) is logged at
-the simulation time of its last tick (its last ``t``).
+the simulation time of its last tick (its last ``t``); ``/sim_robot/robot_mode`` (latched,
+read transient-local) at the newest joint-state stamp when it arrives (0 before the first).
+
+On SIGINT/SIGTERM it first takes what DDS already delivered to its readers (the sim's last
+tick-statistics batch, the last mode), then closes the run file.
 
 Start-up: it subscribes to ``/joint_states`` last, once every other topic (``OPTIONAL`` ones
 aside) has a publisher (or after ``discovery_timeout``); with the sim's ``min_subscribers``
@@ -35,9 +39,10 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from .runtime import NodeError, PackageNode, POLL_PERIOD, descriptor, run
 
 DEFAULT_TOPICS = [T.JOINT_STATES, T.EE_POSITION, T.X_DES, T.XD_DES, T.COMMANDS,
-                  T.ADAPTIVE_STATE, T.TICK_STATS]
-#: recorded when published, not waited for at start (only a realtime sim publishes them)
-OPTIONAL = {T.TICK_STATS}
+                  T.ADAPTIVE_STATE, T.TICK_STATS, T.ROBOT_MODE]
+#: recorded when published, not waited for at start (only a realtime sim publishes tick
+#: statistics; a real robot's driver has no /sim_robot/robot_mode), nor at the end
+OPTIONAL = {T.TICK_STATS, T.ROBOT_MODE}
 #: message types with a std_msgs/Header first (stamp right after the CDR header)
 STAMPED = {'sensor_msgs/msg/JointState', 'geometry_msgs/msg/PointStamped',
            'geometry_msgs/msg/Vector3Stamped'}
@@ -53,6 +58,10 @@ RECORDER_DEPTH = 200_000
 RECORDER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=RECORDER_DEPTH,
                           reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.VOLATILE)
+#: the latched robot mode: transient local, so the mode published before it matched arrives
+MODE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def message_class(msgtype: str):
@@ -128,7 +137,7 @@ class RecorderNode(PackageNode):
         self._count = {t: 0 for t in topics}
         self._last_stamp = {t: -1 for t in topics}
         self._queued = {t: [] for t in topics
-                        if self._types[t] not in STAMPED and t != T.TICK_STATS}
+                        if self._types[t] not in STAMPED and t not in OPTIONAL}
         self._wall = [None, None]                # receipt of the first and last joint state
         self._grace_timer = None
         for topic in topics:
@@ -141,7 +150,7 @@ class RecorderNode(PackageNode):
     def _subscribe(self, topic: str) -> None:
         self._subs[topic] = self.create_subscription(
             self._msg_classes[topic], topic, lambda data, t=topic: self._on_message(t, data),
-            RECORDER_QOS, raw=True)
+            MODE_QOS if topic == T.ROBOT_MODE else RECORDER_QOS, raw=True)
 
     def _poll_publishers(self) -> None:
         missing = [t for t, s in self._subs.items()
@@ -177,6 +186,10 @@ class RecorderNode(PackageNode):
             except ValueError as exc:
                 self.get_logger().warn(f'{topic}: malformed batch ({exc}): not recorded')
                 return
+            self._last_stamp[topic] = ns
+            self._writer.write(topic, msgtype, ns, data)
+        elif topic == T.ROBOT_MODE:
+            ns = self._js_stamps[-1] if self._js_stamps else 0
             self._last_stamp[topic] = ns
             self._writer.write(topic, msgtype, ns, data)
         else:
@@ -221,14 +234,15 @@ class RecorderNode(PackageNode):
         if self._last_stamp[T.JOINT_STATES] < end:
             return
         pending = [t for t, s in self._subs.items() if s.get_publisher_count() > 0
-                   and self._last_stamp[t] < end]
+                   and self._last_stamp[t] < end and t != T.ROBOT_MODE]
         if not pending:
             self.finish(0)
         elif self._grace_timer is None:
             self._grace_timer = self.create_wall_timer(self.grace, self._on_grace)
 
     def _on_grace(self) -> None:
-        late = [t for t in self._subs if self._last_stamp[t] < self._end_ns - STAMP_TOLERANCE_NS]
+        late = [t for t in self._subs if t != T.ROBOT_MODE
+                and self._last_stamp[t] < self._end_ns - STAMP_TOLERANCE_NS]
         self.get_logger().warn(f'{late} did not reach t={self.stop_after} s within '
                                f'{self.grace} s: closing the run anyway')
         self.finish(0)
@@ -252,6 +266,15 @@ class RecorderNode(PackageNode):
             raise NodeError(f'cannot load scenario {name!r}: {exc}') from None
 
     # ------------------------------------------------------------------------------ close
+    def on_exit(self) -> None:
+        """Stopped (signal or done): take what DDS already delivered, then close the file."""
+        for topic, sub in list(self._subs.items()):
+            while True:
+                info = sub.handle.take_message(sub.msg_type, sub.raw)
+                if info is None:
+                    break
+                self._on_message(topic, info[0])
+
     def destroy_node(self):
         """Close the run file (flush what is queued at the latest stamp), then the node."""
         writer = getattr(self, '_writer', None)

@@ -39,7 +39,7 @@ from .. import topics as T
 from ..core.closed_loop import run_settings
 from ..core.robot_interface import RobotInterface
 from ..core.sim import ControlPeriodError
-from ..core.supervisor import DEFAULT_DECEL_LIMIT, Rejection, RobotMode, watchdog_minimum
+from ..core.supervisor import DEFAULT_DECEL_LIMIT, Rejection, RobotMode
 from ..core.tick_stats import percentiles
 from . import conversions as cv
 from .parameters import private_overrides

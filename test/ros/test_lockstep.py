@@ -100,7 +100,7 @@ def test_same_seed_gives_identical_payloads(runs):
     a, b = (_payloads(r.run_dir) for r in runs)
     assert set(a) == set(b)
     for topic in a:
-        assert len(a[topic]) == len(b[topic]) == TICKS, topic
+        assert len(a[topic]) == len(b[topic]) == (1 if topic == T.ROBOT_MODE else TICKS), topic
         assert a[topic] == b[topic], f'{topic} differs between two runs with the same seed'
 
 

@@ -1,15 +1,14 @@
 """
 Realtime command freshness in the run file: ``/sim_robot/tick_stats`` (docs/interfaces.md).
 
-In-process: batches of 100 measured ticks, the rest on exit, equal to the sim's ``stats()``;
-in lockstep the sim does not even offer the topic.  Over DDS, a recorded realtime run
+The batches themselves are the core's (test/test_robot_interface.py); in lockstep the sim does
+not even offer the topic.  Over DDS, a recorded realtime run
 (sim_robot, reference, controller, recorder with its default topics, 500 Hz, 2 s): the batches
 reach the run file and the report computes from them exactly the sim's ``stats_file``.
 """
 
 import json
 import math
-import time
 
 import numpy as np
 import pytest
@@ -36,50 +35,6 @@ def test_only_a_realtime_sim_offers_tick_stats(context):
             assert (T.TICK_STATS in pubs) == offered, mode
         finally:
             node.destroy_node()
-
-
-def test_batches_of_100_ticks_the_rest_on_exit_and_the_sims_own_numbers(context):
-    """In-process, ticks driven by hand: what goes out equals stats() (analysis' formulas)."""
-    from types import SimpleNamespace
-    from robot_vib_ctrl.analysis.metrics import tick_stats_metrics
-    from robot_vib_ctrl.ros.sim_robot_node import SimRobotNode
-    node = SimRobotNode(context=context, parameter_overrides=[Parameter('mode', value='realtime')])
-    sent, acked, subscribers = [], [], [1]
-    node._pub_tick_stats = SimpleNamespace(publish=sent.append,
-                                           wait_for_all_acked=lambda timeout: acked.append(1),
-                                           get_subscription_count=lambda: subscribers[0])
-    try:
-        node._on_realtime_tick()                     # before the first command: not measured
-        node._latest_wall = time.monotonic()
-        for k in range(250):
-            node._fresh = k % 3                      # every third tick without a new command
-            node._on_realtime_tick()
-            assert len(sent) == (k + 1) // TICK_STATS_BATCH
-        node.on_exit()                               # stopped by a signal: the last 50 ticks
-        assert len(sent) == 3 and len(acked) == 1
-        seg = {label: [] for label in T.TICK_STATS_LABELS}
-        for msg in sent:
-            assert [d.size for d in msg.layout.dim] == [len(msg.data) // 4] * 4
-            data, offset = cv.float64_array_data(msg), 0
-            for label, size in cv.float64_array_labels(msg):
-                seg[label].append(data[offset:offset + size])
-                offset += size
-        seg = {label: np.concatenate(v) for label, v in seg.items()}
-        assert len(seg['t']) == 250
-        np.testing.assert_allclose(seg['t'], (np.arange(250) + 2) * 1e-3, rtol=0, atol=1e-12)
-        assert np.isnan(seg['tick_interval'][0]) and np.all(seg['tick_interval'][1:] > 0)
-        assert seg['fresh'].sum() == 166
-        ours = tick_stats_metrics(seg['t'], seg['fresh'], seg['command_age'],
-                                  seg['tick_interval'])
-        stats = node.stats()
-        assert ours == {key: stats[key] for key in ours}
-        subscribers[0] = 0                           # nobody listens: nothing is built
-        for _ in range(150):
-            node._on_realtime_tick()
-        node.on_exit()
-        assert len(sent) == 3
-    finally:
-        node.destroy_node()
 
 
 def test_recorder_logs_a_batch_at_its_last_tick():
