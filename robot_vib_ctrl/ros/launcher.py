@@ -331,13 +331,20 @@ def cli_main(args) -> int:
         print(f'{"robot":<12}{res.robot["robot_mode"]} (faults: {res.robot["faults"]})')
     if not res.ok:
         print(failure_report(res), file=sys.stderr)
-    if res.run_dir is not None and res.ok:
+    if res.run_dir is not None and (res.ok or res.returncodes.get('recorder') == 0):
         from ..analysis.metrics import format_metrics
         from ..analysis.runs import file_metrics, load_run
-        metrics = file_metrics(load_run(res.run_dir))
-        (res.logdir / 'metrics.json').write_text(json.dumps(metrics, indent=1))
-        print(format_metrics(metrics))
-        print(f'{"run file":<12}{res.run_dir}  (robot_vib_ctrl report {res.run_dir})')
+        from ..recording import RunFileError
+        try:
+            metrics = file_metrics(load_run(res.run_dir))
+        except (RunFileError, KeyError, ValueError) as exc:
+            print(f'the run file cannot be read ({exc})', file=sys.stderr)
+        else:
+            (res.logdir / 'metrics.json').write_text(json.dumps(metrics, indent=1))
+            if not res.ok:
+                print('metrics of the recorded part of the run:')
+            print(format_metrics(metrics))
+            print(f'{"run file":<12}{res.run_dir}  (robot_vib_ctrl report {res.run_dir})')
     return 0 if res.ok else 1
 
 

@@ -101,7 +101,7 @@ def test_killed_controller_robot_stops_faults_and_recovers_after_reset(node_proc
     t0 = w.sim_time()
     e0 = w.errors[0][1]
     assert e0 > 0.1
-    probe.wait_for(lambda: w.sim_time() >= t0 + 1.5, 30, 'tracking for 1.5 s', [sim, ctrl])
+    probe.wait_for(lambda: w.sim_time() >= t0 + 2.0, 30, 'tracking for 2 s', [sim, ctrl])
     assert w.mode == 'RUNNING'
     assert max(e for t, e in w.errors if t >= t0 + 1.0) < 0.5 * e0      # it tracks
     speed = max(np.abs(qd).max() for _, t, _, qd in w.js if t >= t0 + 1.0)
@@ -113,21 +113,20 @@ def test_killed_controller_robot_stops_faults_and_recovers_after_reset(node_proc
     assert w.mode.startswith(('DECELERATING: watchdog', 'FAULT: watchdog')), w.mode
     probe.wait_for(lambda: w.mode.startswith('FAULT: watchdog'), 5, 'FAULT', [sim])
     # when the robot noticed (wall time of its log line) and the simulation time of the fault,
-    # from the sim's log (the probe may lag behind)
+    # from the sim's log (the probe may lag behind); a wide margin: the latency is bench/'s
     log = tmp_path / 'sim_robot.log'
     probe.wait_for(lambda: _STOP_AT.search(log.read_text()), 5, 'the DECELERATING log line')
     detected = float(_STOP_AT.search(log.read_text()).group(1)) - t_kill
-    assert detected < WATCHDOG + 0.25, f'detected after {detected:.3f} s'
+    assert detected < 10 * WATCHDOG + 1.0, f'detected after {detected:.3f} s'
     probe.wait_for(lambda: _FAULT_AT.search(log.read_text()), 5, 'the FAULT log line')
     t_fault = float(_FAULT_AT.search(log.read_text()).group(1))
-    # the command is zero from t_fault on; the arm settles with its hidden loop (the PI loop
-    # catches up the lag of its integrated command: ~1 s time constant here)
-    probe.wait_for(lambda: w.sim_time() > t_fault and np.abs(w.js[-1][3]).max() < 1e-3, 15,
-                   'the arm at rest', [sim])
-    t_rest = w.sim_time()
-    probe.wait_for(lambda: w.sim_time() > t_rest + 0.2, 5, 'joint states at rest', [sim])
+    # then the brakes hold the stop pose: at rest within 0.1 s, and it stays there
+    probe.wait_for(lambda: w.sim_time() > t_fault + 0.1 + 2.0, 15, 'two seconds of hold', [sim])
+    held = np.array([q for _, t, q, _ in w.js if t >= t_fault + 0.1])
+    assert np.abs(held - held[0]).max() <= 1e-3
+    assert max(np.abs(qd).max() for _, t, _, qd in w.js if t >= t_fault + 0.1) == 0.0
+    assert max(np.abs(qd).max() for _, _, _, qd in w.js) < 3.14     # never above the limit
     assert w.mode.startswith('FAULT: watchdog')
-    assert max(np.abs(qd).max() for _, t, _, qd in w.js if t >= t_rest) < 2e-3  # stays
     q_fault = w.js[-1][2]
 
     client = probe.node.create_client(Trigger, RESET)
@@ -332,40 +331,38 @@ def test_lockstep_watchdog_stops_on_the_wall_clock_and_reset_waits_for_a_command
     computes, docs/interfaces.md): a killed controller still gives a gap-free tick sequence
     through the stop, FAULT, and after reset the robot waits for a command again."""
     from robot_vib_ctrl.ros.runtime import LOCKSTEP_SUB_QOS
-    stamps, modes = [], []
+    stamps, modes, states = [], [], []
     n = probe.node
     n.create_subscription(PointStamped, T.EE_POSITION, lambda data: None, LOCKSTEP_SUB_QOS,
                           raw=True)
-    n.create_subscription(JointState, T.JOINT_STATES,
-                          lambda m: stamps.append(cv.stamp_ns(m.header.stamp)),
-                          LOCKSTEP_SUB_QOS)
+
+    def on_js(m):
+        stamps.append(cv.stamp_ns(m.header.stamp))
+        states.append((cv.from_array(m.position), cv.from_array(m.velocity)))
+    n.create_subscription(JointState, T.JOINT_STATES, on_js, LOCKSTEP_SUB_QOS)
     n.create_subscription(String, ROBOT_MODE, lambda m: modes.append(m.data), MODE_QOS)
     sim = node_process('sim_robot', '-p', 'watchdog_timeout:=0.2', '-p', 'min_subscribers:=2',
                        '-p', 'wait_for_clock_subscriber:=false',
                        '-p', f'stats_file:={tmp_path / "sim.json"}')
     ctrl = node_process('controller', '-p', 'reference:=internal')
-    probe.wait_for(lambda: len(stamps) > 300, 60, '300 lockstep ticks', [sim, ctrl])
+    probe.wait_for(lambda: len(stamps) > 2000, 90, '2 s of lockstep tracking', [sim, ctrl])
     ctrl.send_signal(signal.SIGKILL)
     probe.wait_for(lambda: modes and modes[-1].startswith('FAULT: watchdog'), 10, 'FAULT', [sim])
     k_fault = len(stamps)
-    probe.wait_for(lambda: len(stamps) > k_fault + 100, 10, 'ticks while faulted', [sim])
+    probe.wait_for(lambda: len(stamps) > k_fault + 2100, 10, '2 s while faulted', [sim])
     ms = 1_000_000
     assert np.array_equal(np.diff(stamps), np.full(len(stamps) - 1, ms))  # no gap, no repeat
     assert any(m.startswith('DECELERATING: watchdog') for m in modes)
+    held = np.array([q for q, _ in states[k_fault + 100:]])           # the brakes hold
+    assert np.abs(held - held[0]).max() <= 1e-3
+    assert max(np.abs(qd).max() for _, qd in states) < 3.14           # never above the limit
 
     client = n.create_client(Trigger, RESET)
     assert client.wait_for_service(timeout_sec=10)
     result = {}
     client.call_async(Trigger.Request()).add_done_callback(lambda f: result.update(r=f.result()))
     probe.wait_for(lambda: 'r' in result, 10, 'the reset answer')
-    if not result['r'].success:           # still moving: the hidden loop settles in seconds
-        assert 'not at rest' in result['r'].message, result['r'].message
-        time.sleep(3.0)
-        result.clear()
-        client.call_async(Trigger.Request()).add_done_callback(
-            lambda f: result.update(r=f.result()))
-        probe.wait_for(lambda: 'r' in result, 10, 'the second reset answer')
-    assert result['r'].success, result['r'].message
+    assert result['r'].success, result['r'].message     # braked: at rest at once
     probe.wait_for(lambda: modes[-1] == 'RUNNING', 5, 'RUNNING after reset', [sim])
     time.sleep(0.5)
     k_reset = len(stamps)

@@ -136,7 +136,14 @@ def test_sim_robot_waits_for_peers_and_stops_cleanly_on_sigint(node_process, tmp
         assert p.poll() is None, log.read_text()
         assert time.monotonic() < deadline, 'sim_robot did not come up'
         time.sleep(0.05)
-    assert 'tick 0' not in log.read_text()          # nobody listens: no tick published
+    # nobody listens: no tick published, and once a second it says what tick 0 waits for
+    while 'tick 0 waits for: ' not in log.read_text():
+        assert p.poll() is None and time.monotonic() < deadline, log.read_text()
+        time.sleep(0.05)
+    assert ('tick 0 waits for: a publisher on /forward_velocity_controller/commands, a /clock '
+            'subscriber (the reference node), /joint_states subscribers 0/1, /ee_position '
+            'subscribers 0/1') in log.read_text()
+    assert 'peers connected' not in log.read_text()
     p.send_signal(signal.SIGINT)
     try:
         assert p.wait(timeout=10) == 0

@@ -34,6 +34,24 @@ def test_sim_robot_parameters_are_public_and_the_black_box_stays_hidden(context)
         node.destroy_node()
 
 
+def test_sim_robot_refuses_to_switch_its_watchdog_off_while_running_and_logs_changes(context):
+    from robot_vib_ctrl.ros.sim_robot_node import SimRobotNode
+    node = SimRobotNode(context=context)
+    try:
+        for value in (0.0, 0.001):                     # off, or below 2 periods (10 ms)
+            result, = node.set_parameters([Parameter('watchdog_timeout', value=value)])
+            assert not result.successful
+            assert 'refused while the robot is RUNNING' in result.reason, result.reason
+            assert node.get_parameter('watchdog_timeout').value == 0.05
+        result, = node.set_parameters([Parameter('watchdog_timeout', value=0.5)])
+        assert result.successful
+        assert node.get_parameter('watchdog_timeout').value == 0.5
+        result, = node.set_parameters([Parameter('watchdog_timeout', value=0.02)])
+        assert result.successful                       # 20 ms: above the minimum
+    finally:
+        node.destroy_node()
+
+
 def test_controller_and_reference_declare_their_parameters(context):
     from robot_vib_ctrl.ros.controller_node import ControllerNode
     from robot_vib_ctrl.ros.reference_node import ReferenceNode
