@@ -28,9 +28,10 @@ from .. import topics as T
 
 ROOT = Path(__file__).resolve().parents[2]
 #: the sim's watchdog in launched lockstep runs [s]: there a wait is the machine's speed, not a
-#: lost controller (50 ms stalls of a process do happen on a loaded 2-core machine), and a dead
-#: controller is still caught within a second
-LOCKSTEP_WATCHDOG = 1.0
+#: lost controller, and nothing moves while the robot waits (its simulation time stands still),
+#: so a long watchdog costs only how soon a dead controller is noticed.  Margin against the
+#: longest command wait measured in the 25 s main job (docs/interfaces.md, Speed)
+LOCKSTEP_WATCHDOG = 5.0
 NODES = ('sim_robot', 'reference', 'controller')
 #: default SCHED_FIFO priority of the loop's nodes in realtime mode (ros2_control uses 50 for
 #: its control thread; below it, so a real controller manager on the machine wins)
