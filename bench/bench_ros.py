@@ -3,7 +3,10 @@ ROS 2 loop figures: lockstep real-time factor, realtime freshness/command age/ti
 CPU per node.  Prints figures, asserts nothing.
 
     ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST python bench/bench_ros.py [--duration 3]
-        [--domain-id 190] [--rates 1000 500] [--quick] [--priority 40]
+        [--domain-id 190] [--rates 1000 500] [--quick] [--priority 40] [--record]
+        [--lockstep-only]
+
+``--record`` adds the recorder (the README's main job: four processes, lockstep, 1 kHz).
 
 Every node is its own process (python -m robot_vib_ctrl.ros.<node>), loopback discovery, the
 given ROS_DOMAIN_ID, output in a temporary directory.  CPU per node is utime+stime from
@@ -39,17 +42,20 @@ def cpu_seconds(pid: int) -> float | None:
 
 
 def run_loop(mode: str, rate: float, reference: str, duration: float, domain: int,
-             priority: int = 0, timeout: float = 120.0) -> dict:
-    """One run of sim_robot + controller (+ reference); the sim's stats and CPU per node."""
+             priority: int = 0, timeout: float = 120.0, record: bool = False) -> dict:
+    """One run of sim_robot + controller (+ reference, + recorder); the sim's stats and CPU
+    per node."""
     with tempfile.TemporaryDirectory(prefix='bench_ros_') as tmp:
         d = Path(tmp)
         stats_file = d / 'sim_stats.json'
         params = write_params(d / 'params.yaml', 'ros', [f'run.control_rate={rate}'],
                               duration, mode=mode, reference=reference,
                               priority=priority if mode == 'realtime' else 0,
+                              record_dir=d / 'run' if record else None,
                               node_params={'sim_robot': {'stats_file': str(stats_file)}})
         env = node_env(domain, d)
-        names = ['sim_robot', 'controller'] + (['reference'] if reference == 'topics' else [])
+        names = (['sim_robot', 'controller'] + (['reference'] if reference == 'topics' else [])
+                 + (['recorder'] if record else []))
         procs = {}
         for name in names:
             with open(d / f'{name}.log', 'wb') as out:
@@ -97,7 +103,8 @@ def runs(mode, a, refs):
     """Yield ``(rate, reference, stats, CPU text)`` of each successful run; a row per failure."""
     for rate in a.rates:
         for ref in refs:
-            s = run_loop(mode, rate, ref, a.duration, a.domain_id, a.priority)
+            s = run_loop(mode, rate, ref, a.duration, a.domain_id, a.priority,
+                         record=a.record)
             if 'error' in s:
                 print(f'| {rate:g} | {ref} | failed: {s["error"]!r} |')
                 continue
@@ -113,11 +120,13 @@ def main() -> int:
     ap.add_argument('--quick', action='store_true', help='only the internal-reference runs')
     ap.add_argument('--priority', type=int, default=0,
                     help='realtime runs: SCHED_FIFO priority of the nodes (0: normal)')
+    ap.add_argument('--record', action='store_true', help='also run the recorder')
+    ap.add_argument('--lockstep-only', action='store_true', help='no realtime runs')
     a = ap.parse_args()
     refs = ['internal'] if a.quick else ['topics', 'internal']
     print(f'# bench_ros: {a.duration:g} s simulated per run, {os.cpu_count()} CPUs, '
           f'domain {a.domain_id}, SCHED_FIFO priority {a.priority}, executor '
-          f'{os.environ.get("RVC_EXECUTOR", "lean")}')
+          f'{os.environ.get("RVC_EXECUTOR", "lean")}, recorder {"on" if a.record else "off"}')
     print('\n## lockstep: real-time factor (sim time / wall time of the loop)\n')
     print('| rate [Hz] | reference | RTF | command wait p50 / p99 [ms] | CPU/tick [ms] |')
     print('|---|---|---|---|---|')
@@ -125,6 +134,8 @@ def main() -> int:
         w = s.get('command_wait_s')
         print(f'| {rate:g} | {ref} | {s["real_time_factor"]:.2f} | {fmt_ms(w, "p50")} / '
               f'{fmt_ms(w, "p99")} | {cpu} |')
+    if a.lockstep_only:
+        return 0
     print('\n## realtime: sim free-running on the wall clock\n')
     print('| rate [Hz] | reference | fresh ratio | command age p50 / p99 [ms] | '
           'tick interval error p50 / p99 [ms] | late ticks | RTF | faults | CPU/tick [ms] |')

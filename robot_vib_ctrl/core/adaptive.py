@@ -330,6 +330,23 @@ class AdaptiveNNController:
             f64([P.varrho1, P.varrho2, P.lam1, P.lam2, P.lam3, P.gam1, P.gam2, P.gam3,
                  P.pinv_damping]))
         self._K_v = np.zeros((n, n))
+        self._box = self._box_bounds()
+
+    def _box_bounds(self) -> tuple[FloatArray, FloatArray] | None:
+        """Per-entry lower and upper bounds of the flat estimates (None: no projection)."""
+        b = self.P.bounds
+        if b is None:
+            return None
+        s, n = self.slices, self.n
+        lo, hi = np.full(self.dim, -np.inf), np.full(self.dim, np.inf)
+        lo[s['theta_hat']], hi[s['theta_hat']] = b.theta
+        lo[s['beta_hat']], hi[s['beta_hat']] = b.beta
+        lo[s['Theta_hat']], hi[s['Theta_hat']] = -b.Theta_abs, b.Theta_abs
+        diag = np.eye(n, dtype=bool).ravel()
+        ups_lo = np.where(diag, b.Upsilon_diag[0], -b.Upsilon_offdiag_abs)
+        ups_hi = np.where(diag, b.Upsilon_diag[1], b.Upsilon_offdiag_abs)
+        lo[s['Upsilon_hat']], hi[s['Upsilon_hat']] = ups_lo, ups_hi
+        return lo, hi
 
     # -- state ------------------------------------------------------------------------------
     def initial_state(self) -> FloatArray:
@@ -376,18 +393,9 @@ class AdaptiveNNController:
         return self._K_v
 
     def project(self, c: FloatArray) -> FloatArray:
-        """Box projection of the estimates (no-op without bounds)."""
-        b = self.P.bounds
-        if b is None:
-            return c
-        s, n = self.slices, self.n
-        c[s['theta_hat']] = np.clip(c[s['theta_hat']], *b.theta)
-        c[s['beta_hat']] = np.clip(c[s['beta_hat']], *b.beta)
-        c[s['Theta_hat']] = np.clip(c[s['Theta_hat']], -b.Theta_abs, b.Theta_abs)
-        U = c[s['Upsilon_hat']].reshape(n, n)
-        off = ~np.eye(n, dtype=bool)
-        U[off] = np.clip(U[off], -b.Upsilon_offdiag_abs, b.Upsilon_offdiag_abs)
-        U[np.diag_indices(n)] = np.clip(np.diag(U), *b.Upsilon_diag)
+        """Box projection of the estimates, in place (no-op without bounds)."""
+        if self._box is not None:
+            np.clip(c, *self._box, out=c)
         return c
 
     def step(self, dt: float, q, qd, x, x_des, xd_des, c) -> tuple[Evaluation, FloatArray]:

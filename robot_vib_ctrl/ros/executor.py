@@ -19,6 +19,11 @@ service responses sent by the executor, exceptions from a callback propagate out
 :meth:`spin`.  What it does not support: ``async`` callbacks and futures
 (``spin_until_future_complete``), several nodes, callback groups (everything is mutually
 exclusive, as in a single-threaded executor).  The nodes of this package need none of these.
+
+With ``batch_period`` (a passive node such as the recorder) it waits at least that long between
+two wake-ups and then takes *every* message that arrived: one wake-up for many messages.  A
+wake-up costs far more CPU than a message (bench/bench_dds.py), and a passive observer does not
+need low latency; the messages wait in the DDS reader history meanwhile.
 """
 
 from itertools import chain
@@ -43,7 +48,8 @@ def _run_coroutine(result) -> None:
 class LeanExecutor:
     """``add_node``/``spin``/``spin_once``/``shutdown`` for one node (see module docstring)."""
 
-    def __init__(self, context=None):
+    def __init__(self, context=None, batch_period: float | None = None):
+        self.batch_period = batch_period or None
         self._node = None
         self._context = context
         self._stop = threading.Event()
@@ -131,13 +137,16 @@ class LeanExecutor:
             return
         ready_waitables = [w for w in waitables if w.is_ready(ws)]
         for s in self._ready(ws, 'subscription'):
-            info = s.handle.take_message(s.msg_type, s.raw)
-            if info is None:
-                continue
-            if s._callback_type is Subscription.CallbackType.MessageOnly:
-                s.callback(info[0])
-            else:
-                s.callback(*info)
+            while True:
+                info = s.handle.take_message(s.msg_type, s.raw)
+                if info is None:
+                    break
+                if s._callback_type is Subscription.CallbackType.MessageOnly:
+                    s.callback(info[0])
+                else:
+                    s.callback(*info)
+                if self.batch_period is None:
+                    break                       # one per wake-up: no subscription starves
         for t in self._ready(ws, 'timer'):
             if t.handle.is_timer_ready():
                 t.handle.call_timer()
@@ -165,3 +174,5 @@ class LeanExecutor:
         """Run callbacks until :meth:`shutdown` or the context is shut down."""
         while not self._stop.is_set() and self._context.ok():
             self.spin_once(None)
+            if self.batch_period is not None:
+                self._stop.wait(self.batch_period)      # let the next batch arrive

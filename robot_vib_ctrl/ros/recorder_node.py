@@ -50,6 +50,9 @@ _STAMP = {1: struct.Struct('<iI'), 0: struct.Struct('>iI')}    # by CDR endianne
 #: a stamp within this of stop_after counts as the last tick [ns]
 STAMP_TOLERANCE_NS = 1000
 RECORDER_METADATA = 'robot_vib_ctrl.recorder'
+#: the recorder wakes up this often [s] and takes everything that arrived (a wake-up costs
+#: more CPU than a message: bench/bench_dds.py); ~20 ticks of 1 kHz per batch
+READ_PERIOD = 0.02
 #: the recorder's readers: reliable, volatile (matches every writer of the run), and a deep
 #: reader history: DDS acknowledges a sample once it is in this history, so the writers (depth
 #: 1000) may drop it; a recorder whose Python side falls behind (a busy machine, loop nodes
@@ -114,6 +117,12 @@ class RecorderNode(PackageNode):
         self.grace = self.declare_parameter('grace', 5.0, descriptor(
             'wall seconds to wait for the other topics once /joint_states reached stop_after',
             read_only=True, float_range=(0.0, 3600.0))).value
+        read_period = self.declare_parameter('read_period', READ_PERIOD, descriptor(
+            'lockstep: take what arrived every this many wall seconds, one wake-up for many '
+            'messages (they wait in the DDS reader history; 0: wake up at every message). '
+            'Realtime logs unstamped messages at the newest joint state: it reads at once',
+            read_only=True, float_range=(0.0, 1.0))).value
+        self.batch_period = read_period if self.lockstep else None
         self.discovery_timeout = self.declare_parameter('discovery_timeout', 20.0, descriptor(
             'wall seconds to wait for a publisher on every topic before listening to '
             '/joint_states anyway', read_only=True, float_range=(0.0, 3600.0))).value

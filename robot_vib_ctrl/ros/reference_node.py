@@ -4,10 +4,12 @@ Node ``reference``: the task-space reference x_des(t), xd_des(t) (the ``referenc
 It publishes ``/x_des`` (PointStamped) and ``/xd_des`` (Vector3Stamped), frame ``base_link``,
 driven by ``/clock``:
 
-* lockstep: on ``/clock`` = t_k it publishes the reference of t_{k+1} = t_k + T (and, on the
-  first ``/clock``, of t_k too).  The controller pairs inputs by stamp, so it finds the
-  reference of tick k+1 already there when the robot publishes that tick: the reference
-  node is off the critical path of the loop (docs/interfaces.md).
+* lockstep: on ``/clock`` = t_k it publishes the reference of every tick up to t_{k+L}
+  (``lookahead`` L, default 20; t_k itself too on the first ``/clock``).  The controller pairs
+  inputs by stamp, so it finds the reference of a tick already there when the robot publishes
+  it: the reference node is off the critical path of the loop (docs/interfaces.md), and it
+  wakes up only every ``read_period`` (default 5 ms) to take the /clock messages of that time
+  at once (a wake-up costs more CPU than a message: bench/bench_dds.py).
 * realtime: on every ``/clock`` t_k it publishes the reference of t_k.
 
 Goals from RViz: a ``/clicked_point`` (PointStamped, frame ``base_link`` or empty) inside the
@@ -33,6 +35,10 @@ from .runtime import (LOCKSTEP_SUB_QOS, NodeError, PackageNode, REALTIME_SUB_QOS
 CLICKED_POINT = '/clicked_point'
 #: throttle of the warnings about refused goals [s]
 WARN_PERIOD = 1.0
+#: lockstep: ticks of reference published ahead of /clock
+LOOKAHEAD = 20
+#: lockstep: the node wakes up this often and takes every /clock that arrived [s]
+READ_PERIOD = 0.005
 
 
 class ReferenceNode(PackageNode):
@@ -56,6 +62,19 @@ class ReferenceNode(PackageNode):
             'lockstep: the reference of t + control_period is published on /clock = t [s]',
             read_only=True, float_range=(1e-5, 1.0))).value
         self._period_ns = cv.seconds_to_ns(self.period)
+        self.lookahead = self.declare_parameter('lookahead', LOOKAHEAD, descriptor(
+            'lockstep: on /clock = t publish the reference of every tick up to t + lookahead '
+            'control periods (a clicked goal then starts that much later)', read_only=True,
+            int_range=(1, 90))).value
+        if self.mode == 'lockstep':
+            self.batch_period = self.declare_parameter('read_period', READ_PERIOD, descriptor(
+                'lockstep: take the /clock messages every this many wall seconds, at once '
+                '(0: at every message); keep it below lookahead x control_period',
+                read_only=True, float_range=(0.0, 1.0))).value
+            if self.batch_period >= self.lookahead * self.period:
+                raise NodeError(f'parameter read_period ({self.batch_period:g} s) must be below '
+                                f'lookahead x control_period ({self.lookahead * self.period:g} '
+                                's): the controller would wait for its reference')
         self._pub_x = self.create_publisher(PointStamped, T.X_DES, STATE_PUB_QOS)
         self._pub_xd = self.create_publisher(Vector3Stamped, T.XD_DES, STATE_PUB_QOS)
         qos = LOCKSTEP_SUB_QOS if self.mode == 'lockstep' else REALTIME_SUB_QOS
@@ -110,7 +129,8 @@ class ReferenceNode(PackageNode):
         self._last_ns = ns
         self._publish(ns)                # lockstep: only on the first /clock (else sent)
         if self.mode == 'lockstep':
-            self._publish(ns + self._period_ns)
+            for k in range(1, self.lookahead + 1):
+                self._publish(ns + k * self._period_ns)
 
 
 def main(args=None) -> int:

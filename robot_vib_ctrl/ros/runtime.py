@@ -209,7 +209,7 @@ def run(make_node: Callable[[], PackageNode], args: list[str] | None = None) -> 
             executor = SingleThreadedExecutor()
         else:
             from .executor import LeanExecutor
-            executor = LeanExecutor()
+            executor = LeanExecutor(batch_period=getattr(node, 'batch_period', None))
         executor.add_node(node)
         failure: list[BaseException] = []
 

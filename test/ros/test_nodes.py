@@ -209,10 +209,21 @@ def test_a_wrongly_typed_params_file_value_is_a_clear_error(make_context, tmp_pa
         ControllerNode(context=ctx)
 
 
-def test_reference_runs_one_period_ahead_in_lockstep_and_takes_clicked_goals(context):
+def test_reference_runs_ahead_in_lockstep_and_takes_clicked_goals(context):
     from types import SimpleNamespace
-    from robot_vib_ctrl.ros.reference_node import ReferenceNode
-    node = ReferenceNode(context=context)
+    from robot_vib_ctrl.ros.reference_node import LOOKAHEAD, ReferenceNode
+    ahead = ReferenceNode(context=context)                  # the default: LOOKAHEAD periods
+    stamps = []
+    ahead._pub_x = SimpleNamespace(publish=lambda m: stamps.append(cv.stamp_ns(m.header.stamp)))
+    ahead._pub_xd = SimpleNamespace(publish=lambda m: None)
+    try:
+        ahead._on_clock(cv.clock_msg(0))
+        ahead._on_clock(cv.clock_msg(1_000_000))
+        assert stamps == [k * 1_000_000 for k in range(LOOKAHEAD + 2)]
+    finally:
+        ahead.destroy_node()
+    node = ReferenceNode(context=context, parameter_overrides=[Parameter('lookahead', value=1),
+                                                               Parameter('read_period', value=0.0)])
     sent = []
     node._pub_x = SimpleNamespace(publish=lambda m: sent.append(
         (cv.stamp_ns(m.header.stamp), cv.point_xyz(m))))
@@ -262,7 +273,8 @@ def test_recorder_counts_joint_states_lost_before_it(context, tmp_path):
 def test_reference_follows_a_clock_that_goes_back(context):
     from types import SimpleNamespace
     from robot_vib_ctrl.ros.reference_node import ReferenceNode
-    node = ReferenceNode(context=context)
+    node = ReferenceNode(context=context, parameter_overrides=[Parameter('lookahead', value=1),
+                                                               Parameter('read_period', value=0.0)])
     sent = []
     node._pub_x = SimpleNamespace(publish=lambda m: sent.append(cv.stamp_ns(m.header.stamp)))
     node._pub_xd = SimpleNamespace(publish=lambda m: None)
