@@ -36,7 +36,7 @@ from .. import topics as T
 from . import conversions as cv
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from .runtime import NodeError, PackageNode, POLL_PERIOD, descriptor, run
+from .runtime import NodeError, PackageNode, POLL_PERIOD, STATUS_SUB_QOS, descriptor, run
 
 DEFAULT_TOPICS = [T.JOINT_STATES, T.EE_POSITION, T.X_DES, T.XD_DES, T.COMMANDS,
                   T.ADAPTIVE_STATE, T.TICK_STATS, T.ROBOT_MODE]
@@ -61,10 +61,6 @@ RECORDER_DEPTH = 200_000
 RECORDER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=RECORDER_DEPTH,
                           reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.VOLATILE)
-#: the latched robot mode: transient local, so the mode published before it matched arrives
-MODE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                      reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def message_class(msgtype: str):
@@ -159,7 +155,7 @@ class RecorderNode(PackageNode):
     def _subscribe(self, topic: str) -> None:
         self._subs[topic] = self.create_subscription(
             self._msg_classes[topic], topic, lambda data, t=topic: self._on_message(t, data),
-            MODE_QOS if topic == T.ROBOT_MODE else RECORDER_QOS, raw=True)
+            STATUS_SUB_QOS if topic == T.ROBOT_MODE else RECORDER_QOS, raw=True)
 
     def _poll_publishers(self) -> None:
         missing = [t for t, s in self._subs.items()

@@ -42,7 +42,7 @@ READ_PERIOD = 0.005
 
 
 class ReferenceNode(PackageNode):
-    """Publishes the reference for every /clock instant (lockstep: one period ahead)."""
+    """Publishes the reference for every /clock instant (lockstep: `lookahead` periods ahead)."""
 
     def __init__(self, **kwargs):
         super().__init__('reference', **kwargs)
@@ -84,11 +84,11 @@ class ReferenceNode(PackageNode):
         self.refused = 0
         self.create_subscription(Clock, '/clock', self._on_clock, qos)
         self.create_subscription(PointStamped, CLICKED_POINT, self._on_clicked, 10)
+        ahead = f' up to {self.lookahead} periods ahead' if self.mode == 'lockstep' else ''
         self.get_logger().info(
             f'{self.mode} mode, reference {type(self._ref.current).__name__}: publishing on '
-            f'every /clock{" one period ahead" if self.mode == "lockstep" else ""}; goals '
-            f'from {CLICKED_POINT} inside {self._ref.lower.tolist()} .. '
-            f'{self._ref.upper.tolist()} m')
+            f'every /clock{ahead}; goals from {CLICKED_POINT} inside '
+            f'{self._ref.lower.tolist()} .. {self._ref.upper.tolist()} m')
 
     def _on_clicked(self, msg: PointStamped) -> None:
         p = cv.point_xyz(msg)

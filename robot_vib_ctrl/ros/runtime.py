@@ -53,6 +53,11 @@ LOCKSTEP_SUB_QOS = STATE_PUB_QOS
 COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=DEPTH,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.VOLATILE)
+#: readers of a latched status (the robot mode): transient local, so what was published before
+#: they matched still arrives, and deep enough to keep every change
+STATUS_SUB_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                            reliability=ReliabilityPolicy.RELIABLE,
+                            durability=DurabilityPolicy.TRANSIENT_LOCAL)
 #: realtime readers: reliable volatile, compatible with any reliable publisher (real drivers)
 REALTIME_SUB_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                               reliability=ReliabilityPolicy.RELIABLE,

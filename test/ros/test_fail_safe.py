@@ -26,8 +26,8 @@ from std_srvs.srv import Trigger
 from robot_vib_ctrl import topics as T
 from robot_vib_ctrl.core.reference import make_reference
 from robot_vib_ctrl.ros import conversions as cv
-from robot_vib_ctrl.ros.runtime import COMMAND_QOS, REALTIME_SUB_QOS
-from robot_vib_ctrl.ros.sim_robot_node import MODE_QOS, RESET, ROBOT_MODE
+from robot_vib_ctrl.ros.runtime import COMMAND_QOS, REALTIME_SUB_QOS, STATUS_SUB_QOS
+from robot_vib_ctrl.ros.sim_robot_node import RESET, ROBOT_MODE
 
 #: the sim's watchdog in these tests [s]: above the ~50 ms stalls a process sees now and then
 #: on the loaded 2-core CI machine (the default is 0.05 s)
@@ -60,7 +60,8 @@ class Watch:
         n.create_subscription(PointStamped, T.EE_POSITION, lambda data: None,
                               REALTIME_SUB_QOS, raw=True)
         n.create_subscription(String, ROBOT_MODE,
-                              lambda m: self.modes.append((time.monotonic(), m.data)), MODE_QOS)
+                              lambda m: self.modes.append((time.monotonic(), m.data)),
+                              STATUS_SUB_QOS)
         n.create_subscription(JointState, T.JOINT_STATES, self._on_js, REALTIME_SUB_QOS)
         if commands:
             self.command_sub = n.create_subscription(
@@ -340,7 +341,7 @@ def test_lockstep_watchdog_stops_on_the_wall_clock_and_reset_waits_for_a_command
         stamps.append(cv.stamp_ns(m.header.stamp))
         states.append((cv.from_array(m.position), cv.from_array(m.velocity)))
     n.create_subscription(JointState, T.JOINT_STATES, on_js, LOCKSTEP_SUB_QOS)
-    n.create_subscription(String, ROBOT_MODE, lambda m: modes.append(m.data), MODE_QOS)
+    n.create_subscription(String, ROBOT_MODE, lambda m: modes.append(m.data), STATUS_SUB_QOS)
     sim = node_process('sim_robot', '-p', 'watchdog_timeout:=0.2', '-p', 'min_subscribers:=2',
                        '-p', 'wait_for_clock_subscriber:=false',
                        '-p', f'stats_file:={tmp_path / "sim.json"}')

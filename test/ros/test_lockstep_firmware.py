@@ -22,13 +22,7 @@ from robot_vib_ctrl.core.reference import make_reference
 from robot_vib_ctrl.core.scenario import load_scenario
 from robot_vib_ctrl.recording import read_run
 from robot_vib_ctrl.ros import conversions as cv
-from robot_vib_ctrl.ros.runtime import COMMAND_QOS, LOCKSTEP_SUB_QOS
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-#: every mode change, including the one latched before the probe matched
-MODES_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
-                       reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+from robot_vib_ctrl.ros.runtime import COMMAND_QOS, LOCKSTEP_SUB_QOS, STATUS_SUB_QOS
 
 
 def test_lockstep_with_acting_shape_limits_equals_offline(launch_run, tmp_path):
@@ -95,7 +89,7 @@ def test_lockstep_stop_brakes_reset_and_tracking_again_equal_offline(node_proces
     n.create_subscription(JointState, T.JOINT_STATES, lambda m: ticks.put(
         (cv.stamp_ns(m.header.stamp), cv.from_array(m.position), cv.from_array(m.velocity))),
         LOCKSTEP_SUB_QOS)
-    n.create_subscription(String, T.ROBOT_MODE, lambda m: modes.append(m.data), MODES_QOS)
+    n.create_subscription(String, T.ROBOT_MODE, lambda m: modes.append(m.data), STATUS_SUB_QOS)
     pub = n.create_publisher(Float64MultiArray, T.COMMANDS, COMMAND_QOS)
     client = n.create_client(Trigger, T.RESET)
     sim = node_process('sim_robot', '-p', f'overrides:={overrides}'.replace("'", ''),

@@ -18,8 +18,7 @@ from std_srvs.srv import Trigger
 
 from robot_vib_ctrl import topics as T
 from robot_vib_ctrl.ros import conversions as cv
-from robot_vib_ctrl.ros.runtime import COMMAND_QOS, REALTIME_SUB_QOS
-from robot_vib_ctrl.ros.sim_robot_node import MODE_QOS
+from robot_vib_ctrl.ros.runtime import COMMAND_QOS, REALTIME_SUB_QOS, STATUS_SUB_QOS
 
 VELOCITY_LIMIT = 3.14
 #: the drift a held joint may show over the hold [rad]
@@ -46,7 +45,7 @@ def test_a_moved_arm_is_held_where_it_stopped_and_released_without_a_jump(
     n.create_subscription(JointState, T.JOINT_STATES, lambda m: js.append(
         (cv.stamp_ns(m.header.stamp) * 1e-9, cv.from_array(m.position),
          cv.from_array(m.velocity))), REALTIME_SUB_QOS)
-    n.create_subscription(String, T.ROBOT_MODE, lambda m: modes.append(m.data), MODE_QOS)
+    n.create_subscription(String, T.ROBOT_MODE, lambda m: modes.append(m.data), STATUS_SUB_QOS)
     pub = n.create_publisher(Float64MultiArray, T.COMMANDS, COMMAND_QOS)
     client = n.create_client(Trigger, T.RESET)
     sim = node_process('sim_robot', *RT, '-p', 'min_subscribers:=0',
