@@ -153,23 +153,25 @@ def simulate(scenario: Mapping[str, Mapping[str, Any]], *, seed: int | None = No
     if settings['mode'] == 'sampled':
         robot = RobotInterface(params, 1.0 / settings['control_rate'],
                                delay_periods=settings['delay_periods'], seed=seed)
-    else:
-        if not getattr(ctrl, 'continuous_time', True):
-            ctrl.feedthrough()                  # raises the controller's own explanation
-        if params.get('limits') is not None:
-            raise ValueError('parameter sim_robot.limits acts on the sampled command stream of '
-                             "the robot's firmware; run.mode continuous has none (use "
-                             'run.mode sampled)')
-        if len(resets):
-            raise ValueError('resets need run.mode sampled (the firmware is not modelled in '
-                             'continuous mode)')
-        robot = SimRobot(params, seed)
+        _check_joints(ctrl, robot)
+        return _run_sampled(robot, ctrl, ref, settings, sink, progress, sorted(resets))
+    if not getattr(ctrl, 'continuous_time', True):
+        ctrl.feedthrough()                      # raises the controller's own explanation
+    if params.get('limits') is not None:
+        raise ValueError('parameter sim_robot.limits acts on the sampled command stream of the '
+                         "robot's firmware; run.mode continuous has none (use run.mode sampled)")
+    if len(resets):
+        raise ValueError('resets need run.mode sampled (the firmware is not modelled in '
+                         'continuous mode)')
+    robot = SimRobot(params, seed)
+    _check_joints(ctrl, robot)
+    return _run_continuous(robot, ctrl, ref, settings, sink, progress)
+
+
+def _check_joints(ctrl, robot) -> None:
     if tuple(ctrl.joints) != tuple(robot.joints):
         raise ValueError(f'controller joints {ctrl.joints} do not match robot joints '
                          f'{robot.joints}')
-    if settings['mode'] == 'sampled':
-        return _run_sampled(robot, ctrl, ref, settings, sink, progress, sorted(resets))
-    return _run_continuous(robot, ctrl, ref, settings, sink, progress)
 
 
 def _check_state(t: float, q: FloatArray, qd: FloatArray) -> None:

@@ -160,7 +160,6 @@ class SimRobotNode(PackageNode):
         self._js_msg.name = list(self.joints)
         self._ee_msg = PointStamped()
         self._ee_msg.header.frame_id = T.BASE_FRAME
-        self._n = n
         self._last_tick = (int(round(self.duration / self.period)) if self.duration > 0
                            else None)
         self._awaiting = False                   # lockstep: state k out, command k not in
