@@ -70,8 +70,8 @@ def check_run_dir(path, overwrite=False):
     if path.exists() and not path.is_dir():
         raise ValueError(f'run path {str(path)!r} exists and is not a directory')
     if path.is_dir() and any(path.iterdir()) and not overwrite:
-        raise ValueError(f'run directory {str(path)!r} is not empty; pass overwrite=True '
-                         'to replace the run in it')
+        raise ValueError(f'run directory {str(path)!r} is not empty: choose another, or '
+                         'replace the run in it (--overwrite; overwrite=True in Python)')
 
 
 def _check_metadata(name, data):
