@@ -68,7 +68,7 @@ def main():
     a = ap.parse_args()
     cases = [('paper', ['controller.varrho2=0.01']), ('paper', ['controller.varrho2=0.5']),
              ('paper', ['controller.varrho2=1']),
-             ('paper', ['controller.varrho2=0.01', 'sim_robot.gamma=physical',
+             ('paper', ['controller.varrho2=0.01', 'sim_robot.gamma_model=physical',
                         'controller.gamma_model=physical']),
              ('ros', ['controller.varrho2=0.01']), ('ros', ['controller.varrho2=0.5'])]
     head = ' | '.join(f'{r} Hz d=0 | {r} Hz d=1' for r in RATES)

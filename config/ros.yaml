@@ -8,7 +8,7 @@ sim_robot:
     seed: 1
     physics_dt: 0.0005            # 2 kHz physics step (2 steps per 1 kHz control period)
     initial_q: [0.6, 0.4, 0.2, 0.0, 0.0]
-    gamma: paper                  # the paper's explicit Gamma (31)-(32); 'physical' = -sum m J_c^T
+    gamma_model: paper            # the paper's explicit Gamma (31)-(32); 'physical' = -sum m J_c^T
     robot:
       joints: [joint1, joint2, joint3, joint4, joint5]
       d: [0.35, 0.0, 0.0, 0.0, 0.15]

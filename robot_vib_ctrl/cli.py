@@ -17,8 +17,12 @@ def progress_bar(desc: str):
     bar = tqdm(total=1.0, desc=desc, file=sys.stderr, dynamic_ncols=True,
                bar_format='{desc} {percentage:3.0f}%|{bar}|')
     first: list = []            # (t_sim, wall) of the first update: start-up is not counted
+    last: list = [None]         # the simulation time shown: the rate changes only with it
 
     def update(t_sim: float, duration: float) -> None:
+        if t_sim == last[0]:
+            return
+        last[0] = t_sim
         now = time.perf_counter()
         if not first:
             first.append((t_sim, now))
@@ -31,10 +35,23 @@ def progress_bar(desc: str):
     return bar, update
 
 
+def seed(text: str) -> int:
+    """argparse type of ``--seed``: an integer >= 0 (numpy's SeedSequence takes no other)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'must be an integer >= 0, got {text!r}') from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f'must be an integer >= 0, got {value}')
+    return value
+
+
 def cmd_run(args) -> int:
     """Run a scenario offline and print its metrics."""
     from .analysis.metrics import format_metrics
+    from .core.scenario import load_scenario
     from .offline import run_scenario
+    load_scenario(args.config, args.set)             # a bad parameter: before the progress bar
     bar, update = progress_bar(f'{args.config}') if not args.quiet else (None, None)
     t0 = time.perf_counter()
     try:
@@ -104,7 +121,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help='shipped config name (paper, ros) or a YAML path [paper]')
     r.add_argument('--set', action='append', default=[], metavar='SECTION.KEY=VALUE',
                    help='override a parameter, e.g. controller.varrho2=0.01 (repeatable)')
-    r.add_argument('--seed', type=int, help='override sim_robot.seed')
+    r.add_argument('--seed', type=seed, help='override sim_robot.seed (an integer >= 0)')
     r.add_argument('--out', help='run directory to write [runs/<config>-s<seed>-<time>]')
     r.add_argument('--overwrite', action='store_true', help='replace an existing run directory')
     r.add_argument('--no-record', action='store_true', help='do not write a run file')

@@ -183,10 +183,10 @@ def test_w_hat_projection(ctrl):
 
 
 @pytest.mark.parametrize('override, message', [
-    ({'gamma': None}, "missing parameter 'controller.gamma'"),
-    ({'gamma': [1.0, 2.0]}, "'controller.gamma' needs 3 values"),
-    ({'Lambda': -0.01}, "'controller.Lambda' must be > 0"),
-    ({'Gamma_d': [1.0] * 54}, "'controller.Gamma_d' needs 55 values"),
+    ({'gamma': None}, 'missing parameter controller.gamma'),
+    ({'gamma': [1.0, 2.0]}, 'parameter controller.gamma needs 3 values'),
+    ({'Lambda': -0.01}, 'parameter controller.Lambda must be > 0'),
+    ({'Gamma_d': [1.0] * 54}, 'parameter controller.Gamma_d needs 55 values'),
     ({'w_hat_I0': 1000.0}, 'controller.w_hat_I0 must lie in'),
     ({'bias': 'yes'}, 'controller.bias must be true or false'),
     ({'locked_joints': ['joint9']}, 'controller.locked_joints names unknown joints'),

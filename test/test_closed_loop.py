@@ -92,8 +92,11 @@ def test_run_file_holds_every_topic_and_same_metrics(tmp_path):
     assert np.array_equal(run.get(T.COMMANDS)['data'], result.qd_c)
     x_tilde = run.get(T.EE_POSITION)['data'] - run.get(T.X_DES)['data']
     from_file = tracking_metrics(js.stamp, x_tilde, run.get(T.COMMANDS)['data'])
-    for key in ('max_err_transient', 'max_err_steady', 'mean_sq_err_steady', 'max_cmd'):
+    for key in ('max_err_transient', 'max_cmd'):
         assert np.allclose(from_file[key], metrics[key], rtol=1e-12), key
+    # 0.5 s: no "last 10 s" to speak of
+    assert from_file['max_err_steady'] is metrics['max_err_steady'] is None
+    assert from_file['mean_sq_err_steady'] is metrics['mean_sq_err_steady'] is None
     meta = run.metadata[T.RUN_METADATA]
     assert json.loads(meta['run'])['duration'] == 0.5
     assert json.loads(meta['sim_robot'])['inner_loop']['type'] == 'pi'

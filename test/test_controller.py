@@ -98,9 +98,9 @@ def test_projection_bounds_estimates():
     ('controller.Upsilon_hat0=nan', 'controller.Upsilon_hat0'),
 ])
 def test_bad_controller_config_names_parameter(override, message):
-    sc = load_scenario('paper', [override])
+    # refused where the scenario is loaded, or (sizes, joint names) where the controller is made
     with pytest.raises(ValueError, match=message):
-        make_controller(sc['controller'])
+        make_controller(load_scenario('paper', [override])['controller'])
 
 
 @pytest.mark.parametrize('override, message', [
@@ -108,13 +108,12 @@ def test_bad_controller_config_names_parameter(override, message):
     ('sim_robot.inner_loop.K_d=-10', 'inner_loop.K_d'),
     ('sim_robot.inner_loop.type=pd', 'inner_loop.type'),
     ('sim_robot.vibration.t_c=0.00033', 'physics_dt'),
-    ('sim_robot.gamma=other', 'sim_robot.gamma'),
+    ('sim_robot.gamma_model=other', 'sim_robot.gamma_model'),
     ('sim_robot.initial_q=[0, 0]', 'initial_q'),
 ])
 def test_bad_robot_config_names_parameter(override, message):
-    sc = load_scenario('paper', [override])
     with pytest.raises(ValueError, match=message):
-        SimRobot(sc['sim_robot'])
+        SimRobot(load_scenario('paper', [override])['sim_robot'])
 
 
 def test_bad_override_and_unknown_config():

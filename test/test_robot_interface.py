@@ -62,7 +62,8 @@ def test_limits_act_offline_and_unknown_limit_keys_are_refused():
     assert [m for _, m in strict.modes] == [
         'RUNNING', 'FAULT: velocity limit: |qd_c| = 1.5 > 0.1 rad/s']
     assert strict.info['firmware']['rejected']['limit'] == 1
-    with pytest.raises(ValueError, match=r"unknown parameters \['sim_robot.limits.jerk'\]"):
+    with pytest.raises(ValueError, match=r'unknown parameter sim_robot.limits.jerk \(did you '
+                                         r'mean sim_robot.limits.velocity\?\)'):
         simulate(load_scenario('ros', ['run.duration=0.01', 'sim_robot.limits.jerk=3']))
     with pytest.raises(ValueError, match='run.mode continuous has none'):
         simulate(load_scenario('paper', ['run.duration=0.01', 'sim_robot.limits.velocity=1']))
@@ -196,7 +197,8 @@ def test_effort_is_a_sensor_reading_not_the_hidden_torque():
     assert none.effort.shape == (0,)
     with pytest.raises(ValueError, match='effort_sensor.noise_std must be >= 0'):
         _robot(['sim_robot.effort_sensor.noise_std=-1'])
-    with pytest.raises(ValueError, match=r"unknown parameters \['sim_robot.effort_sensor.bias'"):
+    with pytest.raises(ValueError, match=r'unknown parameter sim_robot.effort_sensor.bias \(did '
+                                         r'you mean sim_robot.effort_sensor.bias_std\?\)'):
         _robot(['sim_robot.effort_sensor.bias=1'])
 
 

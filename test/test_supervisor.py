@@ -17,9 +17,9 @@ def test_limits_from_mapping_defaults_and_errors():
     assert Limits.from_mapping({'velocity': 2, 'policy': 'strict'}).policy == 'strict'
     with pytest.raises(ValueError, match='sim_robot.limits.velocity must be > 0'):
         Limits.from_mapping({'velocity': -1})
-    with pytest.raises(ValueError, match="policy must be 'shape' or 'strict'"):
+    with pytest.raises(ValueError, match="policy must be one of 'shape', 'strict'"):
         Limits.from_mapping({'policy': 'soft'})
-    with pytest.raises(ValueError, match='unknown parameters'):
+    with pytest.raises(ValueError, match='unknown parameter sim_robot.limits.jerk'):
         Limits.from_mapping({'jerk': 3})
 
 

@@ -51,16 +51,20 @@ def tracking_metrics(t: FloatArray, x_tilde: FloatArray, qd_c: FloatArray) -> di
     dict
         ``max_err_transient`` (t <= 2 s, per axis), ``max_err_steady`` (last 10 s, per axis),
         ``mean_sq_err_steady`` (E|x~|^2 over the last 10 s), ``max_cmd``, ``max_cmd_after_10ms``
-        (per joint), ``duration``.  Vectors as lists.
+        (per joint), ``duration``.  Vectors as lists.  The two steady metrics are None for a
+        run shorter than 10 s (they would be the whole run's).
 
     """
     t_end = float(t[-1]) if len(t) else 0.0
     steady = (t >= t_end - STEADY_S)
+    long_enough = t_end >= STEADY_S
     return {
         'duration': t_end,
         'max_err_transient': max_abs(t, x_tilde, t_max=TRANSIENT_S).tolist(),
-        'max_err_steady': max_abs(t, x_tilde, t_min=t_end - STEADY_S).tolist(),
-        'mean_sq_err_steady': time_mean(t[steady], np.sum(x_tilde[steady] ** 2, axis=1)),
+        'max_err_steady': (max_abs(t, x_tilde, t_min=t_end - STEADY_S).tolist()
+                           if long_enough else None),
+        'mean_sq_err_steady': (time_mean(t[steady], np.sum(x_tilde[steady] ** 2, axis=1))
+                               if long_enough else None),
         'max_cmd': max_abs(t, qd_c).tolist(),
         'max_cmd_after_10ms': max_abs(t, qd_c, t_min=SKIP_S).tolist(),
     }
@@ -68,15 +72,18 @@ def tracking_metrics(t: FloatArray, x_tilde: FloatArray, qd_c: FloatArray) -> di
 
 def format_metrics(m: dict[str, Any]) -> str:
     """Human-readable multi-line summary of :func:`tracking_metrics` output (+ rates)."""
-    def vec(v):
-        return '[' + ', '.join(f'{x:.3e}' for x in v) + ']'
+    short = f'n/a (the run is shorter than {STEADY_S:g} s)'
+
+    def vec(v, unit):
+        return short if v is None else '[' + ', '.join(f'{x:.3e}' for x in v) + f'] {unit}'
+    sq = m['mean_sq_err_steady']
     lines = [
         f"duration                      {m['duration']:.3f} s",
-        f"max |x~_j|, t <= 2 s          {vec(m['max_err_transient'])} m",
-        f"max |x~_j|, last 10 s         {vec(m['max_err_steady'])} m",
-        f"E|x~|^2, last 10 s            {m['mean_sq_err_steady']:.3e} m^2",
-        f"max |qd_ci|                   {vec(m['max_cmd'])} rad/s",
-        f"max |qd_ci|, t > 10 ms        {vec(m['max_cmd_after_10ms'])} rad/s",
+        f"max |x~_j|, t <= 2 s          {vec(m['max_err_transient'], 'm')}",
+        f"max |x~_j|, last 10 s         {vec(m['max_err_steady'], 'm')}",
+        f"E|x~|^2, last 10 s            {short if sq is None else f'{sq:.3e} m^2'}",
+        f"max |qd_ci|                   {vec(m['max_cmd'], 'rad/s')}",
+        f"max |qd_ci|, t > 10 ms        {vec(m['max_cmd_after_10ms'], 'rad/s')}",
     ]
     for key in ('mode', 'physics_rate', 'control_rate', 'delay_periods', 'seed'):
         if key in m:

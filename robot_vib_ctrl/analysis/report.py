@@ -18,7 +18,11 @@ from .runs import differing_settings, file_metrics, load_run
 
 
 def _vec(v):
-    return ', '.join(f'{x:.2e}' for x in v)
+    return 'n/a (< 10 s)' if v is None else ', '.join(f'{x:.2e}' for x in v)
+
+
+def _sq(v):
+    return 'n/a (< 10 s)' if v is None else f'{v:.2e}'
 
 
 def _ms(p):
@@ -102,7 +106,7 @@ def make_report(paths, out_dir, labels=None, progress=True, sources=None, start=
               '|---|---|---|---|---|---|']
     for lab, m in metrics.items():
         lines.append(f'| {lab} | {_vec(m["max_err_transient"])} | {_vec(m["max_err_steady"])} '
-                     f'| {m["mean_sq_err_steady"]:.2e} | {_vec(m["max_cmd"])} '
+                     f'| {_sq(m["mean_sq_err_steady"])} | {_vec(m["max_cmd"])} '
                      f'| {_vec(m.get("max_cmd_step", []))} |')
     if any('fresh_ratio' in m for m in metrics.values()):
         lines += _freshness_lines(metrics)

@@ -48,7 +48,7 @@ DIAGNOSTICS = [
     ('hidden loop 10x stiffer (K_d = K_i = 100)',
      ['sim_robot.inner_loop.K_d=100', 'sim_robot.inner_loop.K_i=100']),
     ('physical Gamma in robot and controller',
-     ['sim_robot.gamma=physical', 'controller.gamma_model=physical']),
+     ['sim_robot.gamma_model=physical', 'controller.gamma_model=physical']),
 ]
 
 

@@ -179,7 +179,7 @@ def _at(t: FloatArray, t_src: FloatArray, v: FloatArray) -> FloatArray:
 
 def differing_settings(runs: list[RunData]) -> list[str]:
     """Per run, a short label of the configuration values that differ between the runs."""
-    from ..core.scenario import flatten
+    from ..core.schema import flatten
     flats = [{k: json.dumps(v) for k, v in flatten(r.config).items()} for r in runs]
     keys = sorted(set().union(*flats)) if flats else []
     diff = [k for k in keys if len({f.get(k) for f in flats}) > 1]

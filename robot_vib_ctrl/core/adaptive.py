@@ -13,12 +13,13 @@ from numba import njit
 import numpy as np
 from numpy.typing import NDArray
 
-from .params import scalar, section, vector
+from .params import section
 from .kernels import (dh_axes, excitation_G, excitation_Q, kinematic_terms, paper_basis,
                       unit_jacobians)
 from .rbf import RBFNetwork, rbf_basis
 from .regressors import ExcitationRegressor, KinematicRegressor, UnitJacobians, make_gamma
 from .robot import Robot, RobotDescription
+from .schema import Section
 
 FloatArray = NDArray[np.float64]
 
@@ -209,61 +210,43 @@ class AdaptiveParams:
     bounds: Bounds | None
 
     @classmethod
-    def from_mapping(cls, p: Mapping[str, Any], n: int, theta_nominal: FloatArray,
-                     prefix: str = 'controller.') -> 'AdaptiveParams':
-        """Validate and build; every error names its parameter."""
-        pos = dict(minimum=0.0, strict=True)
-        nonneg = dict(minimum=0.0)
-        theta0 = p.get('theta_hat0', 'nominal')
+    def from_mapping(cls, p: Mapping[str, Any], n: int,
+                     theta_nominal: FloatArray) -> 'AdaptiveParams':
+        """Validate and build from the ``controller`` section (defaults and ranges:
+        :mod:`robot_vib_ctrl.core.schema`); every error names its parameter."""
+        S = Section('controller')
+        theta0 = S.get(p, 'theta_hat0')
         if isinstance(theta0, str):
             if theta0 != 'nominal':
-                raise ValueError(f"parameter {prefix}theta_hat0 must be numbers or 'nominal'")
+                raise ValueError("parameter controller.theta_hat0 must be numbers or 'nominal'")
             theta0 = theta_nominal.copy()
         else:
-            theta0 = vector(p, 'theta_hat0', len(theta_nominal), prefix, broadcast=True)
-        rbf = section(p, 'rbf')
-        proj = section(p, 'projection')
+            theta0 = S.vector(p, 'theta_hat0', len(theta_nominal))
+        rbf, proj = section(p, 'rbf'), section(p, 'projection')
+        R, B = S.sub('rbf'), S.sub('projection')
         bounds = None
-        if proj.get('enabled', False):
-            pp = prefix + 'projection.'
-            lo = vector(proj, 'theta_rel_min', 1, pp, default=0.5)[0]
-            hi = vector(proj, 'theta_rel_max', 1, pp, default=1.5)[0]
+        if B.get(proj, 'enabled'):
+            lo, hi = B.scalar(proj, 'theta_rel_min'), B.scalar(proj, 'theta_rel_max')
             bounds = Bounds((lo * theta_nominal, hi * theta_nominal),
-                            (0.0, scalar(proj, 'beta_max', pp, default=1.0, **pos)),
-                            scalar(proj, 'Theta_abs_max', pp, default=1.0, **pos),
-                            (scalar(proj, 'Upsilon_diag_min', pp, default=0.0, **nonneg),
-                             scalar(proj, 'Upsilon_diag_max', pp, default=1.0, **pos)),
-                            scalar(proj, 'Upsilon_offdiag_abs_max', pp, default=0.0, **nonneg))
-        ups0 = vector(p, 'Upsilon_hat0', n, prefix, default=10.0, broadcast=True, **pos)
-        gm = p.get('gamma_model', 'paper')
-        if gm not in ('paper', 'physical'):
-            raise ValueError(f"parameter {prefix}gamma_model must be 'paper' or 'physical'")
+                            (0.0, B.scalar(proj, 'beta_max')), B.scalar(proj, 'Theta_abs_max'),
+                            (B.scalar(proj, 'Upsilon_diag_min'),
+                             B.scalar(proj, 'Upsilon_diag_max')),
+                            B.scalar(proj, 'Upsilon_offdiag_abs_max'))
         return cls(
-            varpi=vector(p, 'varpi', 3, prefix, broadcast=True, **pos),
-            varrho0=vector(p, 'varrho0', 3, prefix, default=1.0, broadcast=True, **pos),
-            varrho1=scalar(p, 'varrho1', prefix, default=1.0, **pos),
-            varrho2=scalar(p, 'varrho2', prefix, **pos),
-            eps=vector(p, 'eps', n, prefix, default=5.0, broadcast=True, **pos),
-            lam1=scalar(p, 'lambda1', prefix, default=3.0, **nonneg),
-            lam2=scalar(p, 'lambda2', prefix, default=10.0, **nonneg),
-            lam3=scalar(p, 'lambda3', prefix, default=3.0, **nonneg),
-            lam4=vector(p, 'lambda4', n, prefix, default=3.0, broadcast=True, **nonneg),
-            gam1=scalar(p, 'gamma1', prefix, default=0.01, **nonneg),
-            gam2=scalar(p, 'gamma2', prefix, default=0.01, **nonneg),
-            gam3=scalar(p, 'gamma3', prefix, default=0.01, **nonneg),
-            gam4=vector(p, 'gamma4', n, prefix, default=0.01, broadcast=True, **nonneg),
-            theta_hat0=theta0,
-            beta_hat0=scalar(p, 'beta_hat0', prefix, default=0.04, **nonneg),
-            Theta_hat0=scalar(p, 'Theta_hat0', prefix, default=0.4),
-            Upsilon_hat0=ups0,
-            rbf_nodes=int(scalar(rbf, 'nodes', prefix + 'rbf.', default=7, minimum=1)),
-            rbf_span=scalar(rbf, 'span', prefix + 'rbf.', default=1.0, **nonneg),
-            rbf_width=scalar(rbf, 'width', prefix + 'rbf.', default=1.0, **pos),
-            gamma_model=gm,
-            locked=tuple(p.get('locked_joints', []) or []),
-            pinv_damping=scalar(p, 'pinv_damping', prefix, default=0.0, **nonneg),
-            command_limit=scalar(p, 'command_limit', prefix, default=0.0, **nonneg),
-            bounds=bounds)
+            varpi=S.vector(p, 'varpi', 3), varrho0=S.vector(p, 'varrho0', 3),
+            varrho1=S.scalar(p, 'varrho1'), varrho2=S.scalar(p, 'varrho2'),
+            eps=S.vector(p, 'eps', n),
+            lam1=S.scalar(p, 'lambda1'), lam2=S.scalar(p, 'lambda2'),
+            lam3=S.scalar(p, 'lambda3'), lam4=S.vector(p, 'lambda4', n),
+            gam1=S.scalar(p, 'gamma1'), gam2=S.scalar(p, 'gamma2'),
+            gam3=S.scalar(p, 'gamma3'), gam4=S.vector(p, 'gamma4', n),
+            theta_hat0=theta0, beta_hat0=S.scalar(p, 'beta_hat0'),
+            Theta_hat0=S.scalar(p, 'Theta_hat0'), Upsilon_hat0=S.vector(p, 'Upsilon_hat0', n),
+            rbf_nodes=int(R.get(rbf, 'nodes')), rbf_span=R.scalar(rbf, 'span'),
+            rbf_width=R.scalar(rbf, 'width'), gamma_model=S.get(p, 'gamma_model'),
+            locked=tuple(S.get(p, 'locked_joints')),
+            pinv_damping=S.scalar(p, 'pinv_damping'),
+            command_limit=S.scalar(p, 'command_limit'), bounds=bounds)
 
 
 # --------------------------------------------------------------------------- controller

@@ -5,7 +5,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from .adaptive import Evaluation, limit_command, pinv
-from .params import scalar, vector
+from .schema import Section
 from .regressors import KinematicRegressor
 from .robot import Robot, RobotDescription
 
@@ -25,11 +25,11 @@ class ResolvedRate:
         self.robot = Robot(desc)
         self.joints, self.n = desc.joints, desc.n
         self.kin = KinematicRegressor(self.robot)
-        self.K = vector(params, 'K', 3, 'controller.', default=5.0, broadcast=True,
-                        minimum=0.0, strict=True)
-        self.damping = scalar(params, 'pinv_damping', 'controller.', default=0.0, minimum=0.0)
-        self.limit = scalar(params, 'command_limit', 'controller.', default=0.0, minimum=0.0)
-        locked = set(params.get('locked_joints', []) or [])
+        S = Section('controller')
+        self.K = S.vector(params, 'K', 3)
+        self.damping = S.scalar(params, 'pinv_damping')
+        self.limit = S.scalar(params, 'command_limit')
+        locked = set(S.get(params, 'locked_joints'))
         self.active = np.array([j not in locked for j in desc.joints], float)
 
     def initial_state(self):

@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 
 from .adaptive import AdaptiveNNController
 from .baselines import ResolvedRate
-from .params import scalar
+from .schema import Section
 from .plant import ROS2_GAMMA, ros2_step
 from .reference import make_reference
 from .robot_interface import RobotInterface
@@ -40,7 +40,7 @@ CONTROLLERS = {'adaptive_nn': AdaptiveNNController, 'resolved_rate': ResolvedRat
 
 def make_controller(params: Mapping[str, Any]):
     """Controller from the ``controller`` section (``type``, ``robot.*``, gains)."""
-    kind = params.get('type', 'adaptive_nn')
+    kind = Section('controller').get(params, 'type')
     if kind not in CONTROLLERS:
         raise ValueError(f'parameter controller.type must be one of {sorted(CONTROLLERS)}, '
                          f'got {kind!r}')
@@ -109,19 +109,12 @@ class _Recorder:
 
 def run_settings(run: Mapping[str, Any]) -> dict:
     """Validated ``run`` section: duration, mode, control_rate, delay_periods, record_rate."""
-    mode = run.get('mode', 'sampled')
-    if mode not in ('sampled', 'continuous'):
-        raise ValueError(f"parameter run.mode must be 'sampled' or 'continuous', got {mode!r}")
-    delay = int(scalar(run, 'delay_periods', 'run.', default=0, minimum=0))
-    if delay > 1:
-        raise ValueError('parameter run.delay_periods must be 0 or 1')
-    return dict(mode=mode, duration=scalar(run, 'duration', 'run.', default=25.0, minimum=0.0,
-                                           strict=True),
-                control_rate=scalar(run, 'control_rate', 'run.', default=1000.0, minimum=0.0,
-                                    strict=True),
-                record_rate=scalar(run, 'record_rate', 'run.', default=1000.0, minimum=0.0,
-                                   strict=True),
-                delay_periods=delay)
+    r = Section('run')
+    r.check(run)
+    return dict(mode=r.get(run, 'mode'), duration=r.scalar(run, 'duration'),
+                control_rate=r.scalar(run, 'control_rate'),
+                record_rate=r.scalar(run, 'record_rate'),
+                delay_periods=int(r.get(run, 'delay_periods')))
 
 
 def simulate(scenario: Mapping[str, Mapping[str, Any]], *, seed: int | None = None,

@@ -13,6 +13,8 @@ from typing import Any, Callable, Mapping
 import numpy as np
 from numpy.typing import NDArray
 
+from .schema import Section
+
 FloatArray = NDArray[np.float64]
 
 
@@ -33,22 +35,18 @@ class LinearParts:
     dsdot_du: FloatArray
 
 
-def _gain(p: Mapping[str, Any], key: str, n: int, prefix: str, default=None) -> FloatArray:
+def _gain(S: Section, p: Mapping[str, Any], key: str, n: int) -> FloatArray:
     """A gain given as a scalar, n diagonal values or a full n x n matrix (row-major)."""
-    if key not in p and default is None:
-        raise ValueError(f'missing parameter {prefix}{key}')
-    value = np.asarray(p.get(key, default), dtype=float)
+    value = np.asarray(S.get(p, key), dtype=float)
+    name = S.name(key)
     if value.size == 1:
-        K = float(value) * np.eye(n)
+        K = float(value.ravel()[0]) * np.eye(n)
     elif value.size == n:
         K = np.diag(value.ravel())
     elif value.size == n * n:
         K = value.reshape(n, n)
     else:
-        raise ValueError(f'parameter {prefix}{key} needs 1, {n} or {n * n} values, '
-                         f'got {value.size}')
-    if not np.all(np.isfinite(K)):
-        raise ValueError(f'parameter {prefix}{key} has non-finite values')
+        raise ValueError(f'parameter {name} needs 1, {n} or {n * n} values, got {value.size}')
     return K
 
 
@@ -159,29 +157,25 @@ class PIDGravityLoop(InnerLoop):
                            np.vstack([I, np.zeros((n, n))]))
 
 
-def make_inner_loop(p: Mapping[str, Any], n: int, gravity: Callable[[FloatArray], FloatArray],
-                    prefix: str = 'inner_loop.') -> InnerLoop:
+def make_inner_loop(p: Mapping[str, Any], n: int,
+                    gravity: Callable[[FloatArray], FloatArray]) -> InnerLoop:
     """
-    Build the hidden loop from parameters: ``type`` is ``pi`` (30) or ``pid_gravity``.
+    Build the hidden loop from the ``sim_robot.inner_loop`` section: ``type`` is ``pi`` (30) or
+    ``pid_gravity`` (defaults and ranges: :mod:`robot_vib_ctrl.core.schema`).
 
     Gains accept a scalar, n values (diagonal) or n*n values (full matrix, row-major).
     """
-    kind = p.get('type', 'pi')
+    S = Section('sim_robot', 'inner_loop.')
+    S.check(p)
+    kind = S.get(p, 'type')
+    K_d = _gain(S, p, 'K_d', n)
+    _check_positive_definite(K_d, S.name('K_d'))
     if kind == 'pi':
-        K_d = _gain(p, 'K_d', n, prefix, 10.0)
-        K_i = _gain(p, 'K_i', n, prefix, 10.0)
-        _check_positive_definite(K_d, f'{prefix}K_d')
-        _check_positive_definite(K_i, f'{prefix}K_i')
-        tau_max = p.get('tau_max')
+        K_i = _gain(S, p, 'K_i', n)
+        _check_positive_definite(K_i, S.name('K_i'))
+        tau_max = S.get(p, 'tau_max')
         if tau_max is not None:
-            tau_max = np.broadcast_to(np.asarray(tau_max, dtype=float), (n,)).copy()
-            if np.any(~np.isfinite(tau_max)) or np.any(tau_max <= 0):
-                raise ValueError(f'parameter {prefix}tau_max must be positive')
+            tau_max = S.vector(p, 'tau_max', n)
         return PIVelocityLoop(K_d, K_i, tau_max)
-    if kind == 'pid_gravity':
-        K_d = _gain(p, 'K_d', n, prefix, 10.0)
-        _check_positive_definite(K_d, f'{prefix}K_d')
-        return PIDGravityLoop(K_d, _gain(p, 'K_p', n, prefix, 20.0),
-                              _gain(p, 'K_i', n, prefix, 5.0),
-                              gravity, float(p.get('gravity_scale', 1.0)))
-    raise ValueError(f"parameter {prefix}type must be 'pi' or 'pid_gravity', got {kind!r}")
+    return PIDGravityLoop(K_d, _gain(S, p, 'K_p', n), _gain(S, p, 'K_i', n), gravity,
+                          S.get(p, 'gravity_scale'))

@@ -24,25 +24,25 @@ def vector(p: Mapping[str, Any], key: str, size: int, prefix: str = '', *, defau
     name = f'{prefix}{key}'
     if key not in p or p[key] is None:
         if default is None:
-            raise ValueError(f'missing parameter {name!r}')
+            raise ValueError(f'missing parameter {name}')
         raw = default
     else:
         raw = p[key]
     try:
         value = np.asarray(raw, dtype=float).ravel()
     except (TypeError, ValueError):
-        raise ValueError(f'parameter {name!r} must be numeric, got {raw!r}') from None
+        raise ValueError(f'parameter {name} must be numeric, got {raw!r}') from None
     if broadcast and value.size == 1:
         value = np.full(size, value[0])
     if value.size != size:
-        raise ValueError(f'parameter {name!r} needs {size} values, got {value.size}')
+        raise ValueError(f'parameter {name} needs {size} values, got {value.size}')
     if not np.all(np.isfinite(value)):
-        raise ValueError(f'parameter {name!r} must be finite, got {raw!r}')
+        raise ValueError(f'parameter {name} must be finite, got {raw!r}')
     if minimum is not None:
         bad = value <= minimum if strict else value < minimum
         if np.any(bad):
             rel = '>' if strict else '>='
-            raise ValueError(f'parameter {name!r} must be {rel} {minimum}, got {raw!r}')
+            raise ValueError(f'parameter {name} must be {rel} {minimum}, got {raw!r}')
     return value
 
 

@@ -6,7 +6,7 @@ from typing import Any, Mapping
 import numpy as np
 from numpy.typing import NDArray
 
-from .params import scalar, vector
+from .schema import Section
 
 FloatArray = NDArray[np.float64]
 
@@ -15,12 +15,13 @@ class PaperTrajectory:
     """
     Reference (29): ``x_des = c + [r_x cos(w t), r_y sin(w t), r_z sin(w t)]``.
 
-    Defaults are the paper's: c = (0.2, 0.2, 0.4) m, radii (0.1, 0.1, 0.2) m, w = pi/12.5 rad/s.
+    The paper's values (the schema's defaults): c = (0.2, 0.2, 0.4) m, radii (0.1, 0.1, 0.2) m,
+    w = pi/12.5 rad/s.
     """
 
     kind = 'paper'
 
-    def __init__(self, centre=(0.2, 0.2, 0.4), radii=(0.1, 0.1, 0.2), omega=np.pi / 12.5):
+    def __init__(self, centre, radii, omega: float):
         self.centre, self.radii, self.omega = np.asarray(centre), np.asarray(radii), float(omega)
         self._c, self._r = tuple(map(float, self.centre)), tuple(map(float, self.radii))
 
@@ -118,23 +119,21 @@ class Retargetable:
         return self.current(t)
 
 
-def make_retargetable(p: Mapping[str, Any], prefix: str = 'reference.') -> Retargetable:
+def make_retargetable(p: Mapping[str, Any]) -> Retargetable:
     """:func:`make_reference` plus the goal box ``workspace_min``/``workspace_max`` [m] and
     ``transition_time`` [s] of new goals."""
-    return Retargetable(make_reference(p, prefix),
-                        vector(p, 'workspace_min', 3, prefix, default=[-0.7, -0.7, 0.0]),
-                        vector(p, 'workspace_max', 3, prefix, default=[0.7, 0.7, 1.0]),
-                        scalar(p, 'transition_time', prefix, default=2.0, minimum=0.0,
-                               strict=True))
+    S = Section('reference')
+    return Retargetable(make_reference(p), S.vector(p, 'workspace_min', 3, broadcast=False),
+                        S.vector(p, 'workspace_max', 3, broadcast=False),
+                        S.scalar(p, 'transition_time'))
 
 
-def make_reference(p: Mapping[str, Any], prefix: str = 'reference.'):
-    """Reference from parameters: ``type: paper`` (29) or ``type: point`` with ``point``."""
-    kind = p.get('type', 'paper')
-    if kind == 'paper':
-        return PaperTrajectory(vector(p, 'centre', 3, prefix, default=[0.2, 0.2, 0.4]),
-                               vector(p, 'radii', 3, prefix, default=[0.1, 0.1, 0.2]),
-                               scalar(p, 'omega', prefix, default=np.pi / 12.5))
-    if kind == 'point':
-        return FixedPoint(vector(p, 'point', 3, prefix))
-    raise ValueError(f"parameter {prefix}type must be 'paper' or 'point', got {kind!r}")
+def make_reference(p: Mapping[str, Any]):
+    """Reference from the ``reference`` section: ``type: paper`` (29) or ``type: point`` with
+    ``point`` (defaults and ranges: :mod:`robot_vib_ctrl.core.schema`)."""
+    S = Section('reference')
+    S.check(p)
+    if S.get(p, 'type') == 'paper':
+        return PaperTrajectory(S.vector(p, 'centre', 3, broadcast=False),
+                               S.vector(p, 'radii', 3, broadcast=False), S.scalar(p, 'omega'))
+    return FixedPoint(S.vector(p, 'point', 3, broadcast=False))

@@ -17,6 +17,7 @@ import pinocchio as pin
 
 from .kernels import dh_axes
 from .params import vector
+from .schema import SIM_ROBOT
 
 FloatArray = NDArray[np.float64]
 
@@ -85,7 +86,8 @@ class RobotDescription:
         return cls(tuple(joints), vector(p, 'd', n, prefix), vector(p, 'a', n, prefix),
                    vector(p, 'alpha', n, prefix), mass,
                    vector(p, 'com', 3 * n, prefix).reshape(n, 3), inertia,
-                   vector(p, 'gravity', 3, prefix, default=[0.0, 0.0, -9.81]))
+                   vector(p, 'gravity', 3, prefix,
+                          default=SIM_ROBOT['robot.gravity'].default))
 
     @classmethod
     def kinematic(cls, p: Mapping[str, Any], prefix: str = 'robot.') -> 'RobotDescription':

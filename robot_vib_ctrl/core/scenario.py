@@ -4,9 +4,12 @@ offline closed loop.  Sections: ``sim_robot``, ``controller``, ``reference`` and
 """
 
 from pathlib import Path
-from typing import Any, Mapping
+
 
 import yaml
+
+from .schema import check_scenario, set_dotted
+
 
 SECTIONS = ('sim_robot', 'controller', 'reference', 'run')
 
@@ -40,34 +43,6 @@ def resolve_config(name: str | Path) -> Path:
                             f'({names})')
 
 
-def _set(d: dict, dotted: str, value: Any) -> None:
-    keys = dotted.split('.')
-    for k in keys[:-1]:
-        d = d.setdefault(k, {})
-        if not isinstance(d, dict):
-            raise ValueError(f'override {dotted!r}: {k!r} is not a section')
-    d[keys[-1]] = value
-
-
-def flatten(section: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
-    """Nested mapping -> ``{'a.b': value}`` (the names ROS gives nested YAML keys)."""
-    out: dict[str, Any] = {}
-    for k, v in section.items():
-        if isinstance(v, Mapping):
-            out.update(flatten(v, f'{prefix}{k}.'))
-        else:
-            out[f'{prefix}{k}'] = v
-    return out
-
-
-def unflatten(flat: Mapping[str, Any]) -> dict[str, Any]:
-    """Inverse of :func:`flatten`."""
-    out: dict[str, Any] = {}
-    for key, v in flat.items():
-        _set(out, key, v)
-    return out
-
-
 def load_scenario(name: str | Path, overrides: list[str] | None = None) -> dict[str, dict]:
     """
     Load a scenario as ``{section: parameters}`` and apply ``section.key=value`` overrides.
@@ -92,12 +67,18 @@ def load_scenario(name: str | Path, overrides: list[str] | None = None) -> dict[
         if not isinstance(params, dict):
             raise ValueError(f'{path}: section {s!r} must hold a ros__parameters mapping')
         out[s] = params
+    try:
+        check_scenario(out)
+    except ValueError as exc:
+        raise ValueError(f'{path}: {exc}') from None
     for item in overrides or []:
         if '=' not in item:
             raise ValueError(f'override {item!r} must look like section.key=value')
         key, value = item.split('=', 1)
         if key.split('.')[0] not in SECTIONS:
             raise ValueError(f'override {item!r}: section must be one of {SECTIONS}')
-        _set(out, key, yaml.safe_load(value))
+        set_dotted(out, key, yaml.safe_load(value))
+    if overrides:
+        check_scenario(out)
     out['_source'] = {'path': str(path), 'overrides': list(overrides or [])}
     return out

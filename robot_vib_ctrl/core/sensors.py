@@ -25,10 +25,9 @@ from typing import Any, Mapping
 import numpy as np
 from numpy.typing import NDArray
 
-FloatArray = NDArray[np.float64]
+from .schema import Section
 
-EFFORT_TYPES = ('model', 'none')
-EFFORT_DEFAULTS = {'cutoff': 100.0, 'bias_std': 0.1, 'noise_std': 0.05, 'resolution': 0.01}
+FloatArray = NDArray[np.float64]
 
 
 class EffortSensor:
@@ -46,31 +45,16 @@ class EffortSensor:
 
     """
 
-    def __init__(self, params: Mapping[str, Any] | None, n: int, rng: np.random.Generator,
-                 prefix: str = 'sim_robot.effort_sensor.'):
+    def __init__(self, params: Mapping[str, Any] | None, n: int, rng: np.random.Generator):
         p = dict(params or {})
-        unknown = set(p) - set(EFFORT_DEFAULTS) - {'type'}
-        if unknown:
-            raise ValueError(f'unknown parameters {sorted(prefix + k for k in unknown)}')
-        self.type = p.get('type', 'model')
-        if self.type not in EFFORT_TYPES:
-            raise ValueError(f"parameter {prefix}type must be 'model' or 'none', got "
-                             f'{self.type!r}')
-        values = {}
-        for key, default in EFFORT_DEFAULTS.items():
-            try:
-                v = float(p.get(key, default))
-            except (TypeError, ValueError):
-                raise ValueError(f'parameter {prefix}{key} must be a number, got '
-                                 f'{p.get(key)!r}') from None
-            if not np.isfinite(v) or v < 0:
-                raise ValueError(f'parameter {prefix}{key} must be >= 0, got {v!r}')
-            values[key] = v
+        S = Section('sim_robot', 'effort_sensor.')
+        S.check(p)
+        self.type = S.get(p, 'type')
         self.n = n if self.type == 'model' else 0
-        self.cutoff, self.noise_std = values['cutoff'], values['noise_std']
-        self.resolution = values['resolution']
+        self.cutoff, self.noise_std = S.scalar(p, 'cutoff'), S.scalar(p, 'noise_std')
+        self.resolution = S.scalar(p, 'resolution')
         self.rng = rng
-        self.bias = values['bias_std'] * rng.standard_normal(n)
+        self.bias = S.scalar(p, 'bias_std') * rng.standard_normal(n)
         self._filtered: FloatArray | None = None
         self._t = 0.0
 

@@ -17,10 +17,11 @@ from numpy.typing import NDArray
 
 from .brakes import Brakes, default_holding_torque
 from .inner_loops import make_inner_loop
-from .params import scalar, section, vector
+from .params import section
 from .plant import Plant
 from .regressors import make_gamma
 from .robot import Robot, RobotDescription
+from .schema import Section
 from .sensors import EffortSensor
 from .vibration import BaseVibration, VibrationParams
 
@@ -61,35 +62,32 @@ class SimRobot:
     """
 
     def __init__(self, params: Mapping[str, Any], seed: int | None = None):
+        S = Section('sim_robot')
+        for key in ('brakes', 'tracker'):
+            S.sub(key).check(section(params, key))
         desc = RobotDescription.from_mapping(section(params, 'robot'))
         self.robot = Robot(desc)
         self.joints = desc.joints
         n = self.n = desc.n
-        self.seed = int(params.get('seed', 0) if seed is None else seed)
+        self.seed = int(S.get(params, 'seed') if seed is None else seed)
         vib_rng, self._tracker_rng, effort_rng = (
             np.random.default_rng(s) for s in np.random.SeedSequence(self.seed).spawn(3))
         self.vibration = BaseVibration(VibrationParams.from_mapping(section(params, 'vibration')),
                                        vib_rng)
         self.inner = make_inner_loop(section(params, 'inner_loop'), n, self.robot.gravity)
-        self.gamma = make_gamma(params.get('gamma', 'physical'), self.robot, 'sim_robot.gamma')
+        self.gamma = make_gamma(S.get(params, 'gamma_model'), self.robot,
+                                'sim_robot.gamma_model')
         self.plant = Plant(self.robot, self.inner, self.gamma, self.vibration)
-        self.physics_dt = scalar(params, 'physics_dt', 'sim_robot.', default=1e-3,
-                                 minimum=0.0, strict=True)
+        self.physics_dt = S.scalar(params, 'physics_dt')
         tc = self.vibration.params.t_c
         if abs(tc / self.physics_dt - round(tc / self.physics_dt)) > 1e-6:
             raise ValueError(f'vibration.t_c ({tc}) must be a multiple of sim_robot.physics_dt '
                              f'({self.physics_dt})')
-        self.noise_std = scalar(section(params, 'tracker'), 'noise_std', 'tracker.', default=0.0,
-                                minimum=0.0)
+        self.noise_std = S.sub('tracker').scalar(section(params, 'tracker'), 'noise_std')
         self.effort_sensor = EffortSensor(section(params, 'effort_sensor'), n, effort_rng)
-        brakes = section(params, 'brakes')
-        unknown = sorted(f'sim_robot.brakes.{k}' for k in set(brakes) - {'torque'})
-        if unknown:
-            raise ValueError(f'unknown parameters {unknown}')
-        self.brakes = Brakes(vector(brakes, 'torque', n, 'sim_robot.brakes.', broadcast=True,
-                                    default=default_holding_torque(desc), minimum=0.0,
-                                    strict=True))
-        q0 = vector(params, 'initial_q', n, 'sim_robot.', default=[0.0] * n)
+        self.brakes = Brakes(S.sub('brakes').vector(section(params, 'brakes'), 'torque', n,
+                                                    default=default_holding_torque(desc)))
+        q0 = S.vector(params, 'initial_q', n, default=[0.0] * n)
         self.t, self._steps = 0.0, 0
         self._substeps: dict[float, int] = {}
         self.y = self.plant.initial_state(q0, np.zeros(n))

@@ -33,6 +33,8 @@ from typing import Any, Mapping
 import numpy as np
 from numpy.typing import NDArray
 
+from .schema import SIM_ROBOT, Section
+
 FloatArray = NDArray[np.float64]
 
 
@@ -61,11 +63,11 @@ class LimitPolicy(StrEnum):
     STRICT = 'strict'
 
 
-#: defaults of ``sim_robot.limits``: above what the shipped scenarios command (the 'ros'
-#: controller limits |qd_c| to 1.5 rad/s, steps from 0 to 1.5 rad/s at tick 0, i.e. 1500
-#: rad/s^2 at 1 kHz, and later changes it by < 18 rad/s^2), so by default they never act
-DEFAULT_VELOCITY = 3.14
-DEFAULT_ACCELERATION = 2000.0
+#: defaults of ``sim_robot.limits`` (the schema's): above what the shipped scenarios command
+#: (the 'ros' controller limits |qd_c| to 1.5 rad/s, steps from 0 to 1.5 rad/s at tick 0, i.e.
+#: 1500 rad/s^2 at 1 kHz, and later changes it by < 18 rad/s^2), so by default they never act
+DEFAULT_VELOCITY = SIM_ROBOT['limits.velocity'].default
+DEFAULT_ACCELERATION = SIM_ROBOT['limits.acceleration'].default
 #: deceleration of a stop on the fastest joint [rad/s^2]
 DEFAULT_DECEL_LIMIT = 20.0
 #: a joint slower than this [rad/s] counts as at rest (reset); above the joint motion that the
@@ -89,29 +91,13 @@ class Limits:
     policy: LimitPolicy = LimitPolicy.SHAPE
 
     @classmethod
-    def from_mapping(cls, p: Mapping[str, Any] | None,
-                     prefix: str = 'sim_robot.limits.') -> 'Limits':
-        """From the ``limits`` mapping of the sim_robot section (missing keys: defaults)."""
+    def from_mapping(cls, p: Mapping[str, Any] | None) -> 'Limits':
+        """From the ``sim_robot.limits`` section (missing keys: the schema's defaults)."""
         p = dict(p or {})
-        unknown = set(p) - {'velocity', 'acceleration', 'policy'}
-        if unknown:
-            raise ValueError(f'unknown parameters {sorted(prefix + k for k in unknown)}')
-        out = {}
-        for key, default in (('velocity', DEFAULT_VELOCITY),
-                             ('acceleration', DEFAULT_ACCELERATION)):
-            try:
-                v = float(p.get(key, default))
-            except (TypeError, ValueError):
-                raise ValueError(f'parameter {prefix}{key} must be a number, got '
-                                 f'{p.get(key)!r}') from None
-            if not np.isfinite(v) or v <= 0:
-                raise ValueError(f'parameter {prefix}{key} must be > 0, got {v!r}')
-            out[key] = v
-        policy = p.get('policy', LimitPolicy.SHAPE)
-        if policy not in tuple(LimitPolicy):
-            raise ValueError(f"parameter {prefix}policy must be 'shape' or 'strict', got "
-                             f'{policy!r}')
-        return cls(out['velocity'], out['acceleration'], LimitPolicy(policy))
+        S = Section('sim_robot', 'limits.')
+        S.check(p)
+        return cls(S.scalar(p, 'velocity'), S.scalar(p, 'acceleration'),
+                   LimitPolicy(S.get(p, 'policy')))
 
 
 def check_command(u: FloatArray, n: int) -> tuple[Rejection, str] | None:

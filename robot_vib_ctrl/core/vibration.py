@@ -13,6 +13,8 @@ from typing import Any, Mapping
 import numpy as np
 from numpy.typing import NDArray
 
+from .schema import Section
+
 FloatArray = NDArray[np.float64]
 
 
@@ -40,21 +42,14 @@ class VibrationParams:
     enabled: bool = True
 
     @classmethod
-    def from_mapping(cls, p: Mapping[str, Any], prefix: str = 'vibration.') -> 'VibrationParams':
-        """Build from ``b``, ``power``, ``t_c``, ``enabled``; ValueError names a bad parameter."""
-        try:
-            b = np.asarray(p.get('b', [0.5, 0.5, 0.5]), dtype=float)
-            power = np.asarray(p.get('power', [2.0, 2.0, 2.0]), dtype=float)
-            t_c = float(p.get('t_c', 0.05))
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f'parameters {prefix}b/power/t_c must be numeric: {exc}') from None
-        if b.shape != (3,) or np.any(~np.isfinite(b)) or np.any(b <= 0):
-            raise ValueError(f'parameter {prefix}b must be 3 positive values')
-        if power.shape != (3,) or np.any(~np.isfinite(power)) or np.any(power < 0):
-            raise ValueError(f'parameter {prefix}power must be 3 non-negative values')
-        if not (np.isfinite(t_c) and t_c > 0):
-            raise ValueError(f'parameter {prefix}t_c must be positive')
-        return cls(b, power, t_c, bool(p.get('enabled', True)))
+    def from_mapping(cls, p: Mapping[str, Any]) -> 'VibrationParams':
+        """Build from ``b``, ``power``, ``t_c``, ``enabled`` (the ``sim_robot.vibration``
+        section, defaults and ranges of :mod:`robot_vib_ctrl.core.schema`); ValueError names a
+        bad parameter."""
+        S = Section('sim_robot', 'vibration.')
+        S.check(p)
+        return cls(S.vector(p, 'b', 3, broadcast=False), S.vector(p, 'power', 3, broadcast=False),
+                   S.scalar(p, 't_c'), S.get(p, 'enabled'))
 
 
 def stationary_mean_square(params: VibrationParams) -> FloatArray:

@@ -56,7 +56,7 @@ from numpy.typing import NDArray
 import pinocchio as pin
 
 from .adaptive import Evaluation, limit_command, pinv
-from .params import scalar, vector
+from .schema import Section
 from .robot import Robot, RobotDescription
 
 FloatArray = NDArray[np.float64]
@@ -165,32 +165,24 @@ class WangParams:
     command_limit: float
 
     @classmethod
-    def from_mapping(cls, p: Mapping[str, Any], n: int, n_a: int,
-                     prefix: str = 'controller.') -> 'WangParams':
-        """Validate and build (``n_a``: size of a_hat_d); every error names its parameter."""
-        pos = dict(minimum=0.0, strict=True)
-        nonneg = dict(minimum=0.0)
-        w_min = scalar(p, 'w_hat_I_min', prefix, default=0.01, **pos)
-        w_max = scalar(p, 'w_hat_I_max', prefix, default=100.0, **pos)
+    def from_mapping(cls, p: Mapping[str, Any], n: int, n_a: int) -> 'WangParams':
+        """Validate and build from the ``controller`` section (``n_a``: size of a_hat_d;
+        defaults and ranges: :mod:`robot_vib_ctrl.core.schema`); errors name the parameter."""
+        S = Section('controller')
+        w_min, w_max = S.scalar(p, 'w_hat_I_min'), S.scalar(p, 'w_hat_I_max')
         if w_max < w_min:
-            raise ValueError(f'parameter {prefix}w_hat_I_max must be >= {prefix}w_hat_I_min')
-        w0 = vector(p, 'w_hat_I0', n, prefix, default=2.0, broadcast=True, **pos)
+            raise ValueError('parameter controller.w_hat_I_max must be >= '
+                             'controller.w_hat_I_min')
+        w0 = S.vector(p, 'w_hat_I0', n)
         if np.any(w0 < w_min) or np.any(w0 > w_max):
-            raise ValueError(f'parameter {prefix}w_hat_I0 must lie in [w_hat_I_min, '
+            raise ValueError(f'parameter controller.w_hat_I0 must lie in [w_hat_I_min, '
                              f'w_hat_I_max] = [{w_min}, {w_max}]')
-        bias = p.get('bias', True)
-        if not isinstance(bias, bool):
-            raise ValueError(f'parameter {prefix}bias must be true or false, got {bias!r}')
         return cls(
-            gamma=vector(p, 'gamma', 3, prefix, broadcast=True, **pos),
-            Gamma_d=vector(p, 'Gamma_d', n_a, prefix, default=1.0, broadcast=True, **nonneg),
-            Lam=vector(p, 'Lambda', n, prefix, broadcast=True, **pos),
-            Lambda_I=vector(p, 'Lambda_I', n, prefix, default=0.2, broadcast=True, **nonneg),
-            a_hat_d0=vector(p, 'a_hat_d0', n_a, prefix, default=0.0, broadcast=True),
-            w_hat_I0=w0, w_hat_I_min=w_min, w_hat_I_max=w_max, bias=bias,
-            locked=tuple(p.get('locked_joints', []) or []),
-            pinv_damping=scalar(p, 'pinv_damping', prefix, default=0.0, **nonneg),
-            command_limit=scalar(p, 'command_limit', prefix, default=0.0, **nonneg))
+            gamma=S.vector(p, 'gamma', 3), Gamma_d=S.vector(p, 'Gamma_d', n_a),
+            Lam=S.vector(p, 'Lambda', n), Lambda_I=S.vector(p, 'Lambda_I', n),
+            a_hat_d0=S.vector(p, 'a_hat_d0', n_a), w_hat_I0=w0, w_hat_I_min=w_min,
+            w_hat_I_max=w_max, bias=S.get(p, 'bias'), locked=tuple(S.get(p, 'locked_joints')),
+            pinv_damping=S.scalar(p, 'pinv_damping'), command_limit=S.scalar(p, 'command_limit'))
 
 
 # --------------------------------------------------------------------------- controller
@@ -223,8 +215,8 @@ class WangObserverAdaptive:
         self.joints = desc.joints
         n = self.n = desc.n
         self._model, self._data = self.robot.model, self.robot.model.createData()
-        bias = params.get('bias', True)
-        self.n_a = PARAMS_PER_BODY * n + (n if bias is True else 0)
+        bias = Section('controller').get(params, 'bias')
+        self.n_a = PARAMS_PER_BODY * n + (n if bias else 0)
         self.P = WangParams.from_mapping(params, n, self.n_a)
         unknown = set(self.P.locked) - set(desc.joints)
         if unknown:

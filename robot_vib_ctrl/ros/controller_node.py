@@ -36,7 +36,7 @@ from std_msgs.msg import Float64MultiArray
 
 from .. import topics as T
 from . import conversions as cv
-from .parameters import CONTROLLER, SectionParameters
+from .parameters import SectionParameters
 from .runtime import (COMMAND_QOS, LOCKSTEP_SUB_QOS, NodeError, PackageNode,
                       POLL_PERIOD, REALTIME_SUB_QOS, descriptor, run)
 
@@ -65,8 +65,8 @@ class ControllerNode(PackageNode):
         if self.reference not in ('topics', 'internal'):
             raise NodeError("parameter reference must be 'topics' or 'internal', got "
                             f'{self.reference!r}')
-        self._params = SectionParameters(self, scenario.get('controller', {}), CONTROLLER,
-                                         'controller', on_change=self._on_gains)
+        self._params = SectionParameters(self, scenario.get('controller', {}), 'controller',
+                                         on_change=self._on_gains)
         try:
             settings = run_settings(scenario.get('run', {}))
             self._ctrl = make_controller(self._params.section)

@@ -117,11 +117,26 @@ def write_params(path: Path, scenario: str, overrides: list[str], duration: floa
             run['realtime_priority'] = max(1, priority - 10)
         params['recorder'] = {'ros__parameters': dict(
             run, output=str(record_dir), topics=topics, stop_after=float(duration),
-            lockstep=mode == 'lockstep')}
+            lockstep=mode == 'lockstep', wait_for=[T.ROBOT_MODE])}
     for node, extra in (node_params or {}).items():
         params.setdefault(node, {'ros__parameters': {}})['ros__parameters'].update(extra)
     path.write_text(yaml.safe_dump(params, sort_keys=False))
     return path
+
+
+def checked_scenario(scenario: str, overrides, duration: float) -> dict:
+    """The loaded scenario, or ValueError if ROS cannot run it as asked (a continuous-mode
+    scenario, a duration that is not > 0): before any process starts."""
+    from ..core.closed_loop import run_settings
+    from ..core.scenario import load_scenario
+    loaded = load_scenario(scenario, list(overrides or []))
+    if run_settings(loaded['run'])['mode'] != 'sampled':
+        raise ValueError(f"run.mode {loaded['run']['mode']} of {scenario!r} cannot run over "
+                         'ROS: a robot over ROS is sampled. Use a sampled scenario (e.g. ros), '
+                         'or --set run.mode=sampled --set run.control_rate=<Hz>')
+    if not duration > 0:
+        raise ValueError(f'--duration must be > 0 simulated seconds, got {duration}')
+    return loaded
 
 
 def _sim_progress(log: Path) -> float | None:
@@ -207,8 +222,7 @@ def launch(scenario: str = 'ros', overrides: list[str] | None = None, duration: 
     if run_dir is not None and run_dir.is_dir() and any(run_dir.iterdir()):
         raise ValueError(f'{run_dir} already holds a run: give a new logdir')
     from ..core.closed_loop import make_controller
-    from ..core.scenario import load_scenario
-    controller = make_controller(load_scenario(scenario, list(overrides or []))['controller'])
+    controller = make_controller(checked_scenario(scenario, overrides, duration)['controller'])
     sim_stats = logdir / 'sim_robot.json'
     sim_stats.unlink(missing_ok=True)
     params = write_params(logdir / 'params.yaml', str(scenario), list(overrides or []),
@@ -293,18 +307,19 @@ def cli_main(args) -> int:
     """``robot_vib_ctrl ros``: launch with a progress bar, wait, print the outcome and the
     metrics of the recorded run."""
     from ..cli import progress_bar
+    from ..core.closed_loop import run_settings
     from ..core.scenario import load_scenario
     domain = args.domain_id if args.domain_id is not None else int(
         os.environ.get('ROS_DOMAIN_ID', 150))
     logdir = Path(args.logdir or Path('ros_logs') / time.strftime('%Y%m%dT%H%M%S'))
-    duration = args.duration
-    if duration is None:
-        try:
-            duration = float(load_scenario(args.config, args.set).get('run', {}).get(
-                'duration', 25.0))
-        except (ValueError, FileNotFoundError) as exc:
-            print(f'error: {exc}', file=sys.stderr)
-            return 2
+    try:
+        duration = args.duration
+        if duration is None:
+            duration = run_settings(load_scenario(args.config, args.set)['run'])['duration']
+        checked_scenario(args.config, args.set, duration)      # before the progress bar
+    except (ValueError, FileNotFoundError) as exc:
+        print(f'robot_vib_ctrl ros: error: {exc}', file=sys.stderr)
+        return 2
     priority = args.realtime_priority
     if priority is None:
         priority = REALTIME_PRIORITY if args.mode == 'realtime' else 0

@@ -119,6 +119,10 @@ class RecorderNode(PackageNode):
             'Realtime logs unstamped messages at the newest joint state: it reads at once',
             read_only=True, float_range=(0.0, 1.0))).value
         self.batch_period = read_period if self.lockstep else None
+        self.wait_for = self.declare_parameter('wait_for', Parameter.Type.STRING_ARRAY, descriptor(
+            'latched topics whose first message must be in before /joint_states is recorded '
+            '(so it is logged at t = 0, e.g. /sim_robot/robot_mode); none by default',
+            read_only=True, type_=ParameterType.PARAMETER_STRING_ARRAY)).value or []
         self.discovery_timeout = self.declare_parameter('discovery_timeout', 20.0, descriptor(
             'wall seconds to wait for a publisher on every topic before listening to '
             '/joint_states anyway', read_only=True, float_range=(0.0, 3600.0))).value
@@ -128,6 +132,9 @@ class RecorderNode(PackageNode):
                             f'(known: {sorted(T.TYPES)})')
         if T.JOINT_STATES not in topics:
             raise NodeError(f'parameter topics must include {T.JOINT_STATES}')
+        if set(self.wait_for) - set(topics):
+            raise NodeError(f'parameter wait_for names topics not recorded: '
+                            f'{sorted(set(self.wait_for) - set(topics))}')
         metadata = self._run_metadata()
         try:
             self._writer = RunWriter(output, metadata=metadata)
@@ -160,11 +167,14 @@ class RecorderNode(PackageNode):
     def _poll_publishers(self) -> None:
         missing = [t for t, s in self._subs.items()
                    if s.get_publisher_count() < 1 and t not in OPTIONAL]
+        missing += [t for t in self.wait_for if self._count[t] == 0 and t not in missing]
         timed_out = time.monotonic() - self._t0 > self.discovery_timeout
         if missing and not timed_out:
             return
         if missing:
-            self.get_logger().warn(f'no publisher on {missing}: recording without them')
+            self.get_logger().warn(f'no publisher on {missing} after {self.discovery_timeout:g} '
+                                   's: recording starts without them (they are recorded if '
+                                   'they appear later)')
         self.destroy_timer(self._gate)
         self._gate = None
         self._subscribe(T.JOINT_STATES)

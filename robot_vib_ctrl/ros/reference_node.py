@@ -28,7 +28,7 @@ from rosgraph_msgs.msg import Clock
 
 from .. import topics as T
 from . import conversions as cv
-from .parameters import REFERENCE, SectionParameters
+from .parameters import SectionParameters
 from .runtime import (LOCKSTEP_SUB_QOS, NodeError, PackageNode, REALTIME_SUB_QOS,
                       STATE_PUB_QOS, descriptor, run)
 
@@ -50,8 +50,7 @@ class ReferenceNode(PackageNode):
         from ..core.reference import make_retargetable
         scenario = self.declare_scenario()
         self.mode = self.declare_mode()
-        section = SectionParameters(self, scenario.get('reference', {}), REFERENCE,
-                                    'reference').section
+        section = SectionParameters(self, scenario.get('reference', {}), 'reference').section
         try:
             settings = run_settings(scenario.get('run', {}))
             self._ref = make_retargetable(section)

@@ -8,12 +8,13 @@ destroyed and rclpy shut down normally: no ``ExternalShutdownException`` on a si
 status 0.
 """
 
+import difflib
 import gc
 import os
 import signal
 import sys
 import threading
-from typing import Callable
+from typing import Any, Callable
 
 import rclpy
 from rcl_interfaces.msg import (
@@ -69,6 +70,26 @@ class NodeError(RuntimeError):
     """A fatal, user-facing error of a node: logged as one line, exit status 1."""
 
 
+def given_overrides(node) -> dict[str, Any]:
+    """The node's ROS parameter overrides (``--params-file``, ``-p``), name -> value.
+
+    rclpy has no public accessor for the overrides a node was started with; it keeps them in
+    ``Node._parameter_overrides`` (name -> Parameter).  This is the one place that reads it.
+    """
+    return {name: p.value for name, p in (getattr(node, '_parameter_overrides', {}) or {}).items()}
+
+
+def refuse_unknown_overrides(node, extra=()) -> None:
+    """NodeError naming the first ``-p``/``--params-file`` parameter the node does not have
+    (nor takes privately, ``extra``), with the nearest valid name: rclpy ignores them."""
+    known = set(node.get_parameters_by_prefix('')) | set(extra)
+    for name in sorted(given_overrides(node)):
+        if name not in known:
+            near = difflib.get_close_matches(name, sorted(known), n=1, cutoff=0.6)
+            hint = f' (did you mean {near[0]}?)' if near else ''
+            raise NodeError(f'unknown parameter {name} of {node.get_name()}{hint}')
+
+
 def descriptor(description: str, *, read_only: bool = False, type_: int | None = None,
                float_range: tuple[float, float] | None = None,
                int_range: tuple[int, int] | None = None,
@@ -100,6 +121,8 @@ class PackageNode(Node):
         self.priority = 0                        # SCHED_FIFO priority in effect (0: none)
         self.done = False
         self.exit_code = 0
+        #: parameter names the node takes from its overrides without declaring them
+        self.private_parameters: set = set()
         self.finished = threading.Event()
 
     def apply_priority(self) -> None:
@@ -204,6 +227,7 @@ def run(make_node: Callable[[], PackageNode], args: list[str] | None = None) -> 
         if signalled:                 # stopped while starting up: nothing to do
             return 0
         node.apply_priority()
+        refuse_unknown_overrides(node, node.private_parameters)
         # the loop allocates no reference cycles worth collecting: move everything built so
         # far out of the collector's sight and make full collections rare, so that a
         # generation-2 pass (milliseconds) does not land in a control period

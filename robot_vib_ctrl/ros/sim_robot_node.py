@@ -38,6 +38,7 @@ from std_srvs.srv import Trigger
 from .. import topics as T
 from ..core.closed_loop import run_settings
 from ..core.robot_interface import RobotInterface
+from ..core.schema import TABLES
 from ..core.sim import ControlPeriodError
 from ..core.supervisor import DEFAULT_DECEL_LIMIT, Rejection, RobotMode
 from ..core.tick_stats import percentiles
@@ -81,6 +82,10 @@ class SimRobotNode(PackageNode):
             settings = run_settings(scenario.get('run', {}))
         except ValueError as exc:
             raise NodeError(f'invalid scenario: {exc}') from None
+        if settings['mode'] != 'sampled':
+            raise NodeError(f"run.mode {settings['mode']} cannot run over ROS: a robot over ROS "
+                            'is sampled (a command per control period). Use a sampled scenario '
+                            '(e.g. ros), or run.mode=sampled with a run.control_rate')
         self.mode = self.declare_mode()
         self.period = self.declare_parameter('control_period', 1.0 / settings['control_rate'],
                                              descriptor(
@@ -92,9 +97,10 @@ class SimRobotNode(PackageNode):
             'lockstep: 0 applies the command of tick k during [t_k, t_k+1); 1 applies the '
             'previous one (one period of transport delay, zero before the first)',
             read_only=True, int_range=(0, 1))).value
-        self.duration = self.declare_parameter('duration', 0.0, descriptor(
-            'simulated seconds to run, then the node exits (0: run until stopped)',
-            read_only=True, float_range=(0.0, 1e9))).value
+        self.duration = self.declare_parameter('duration', settings['duration'], descriptor(
+            "simulated seconds to run, then the node exits (default: the scenario's "
+            'run.duration; 0: run until stopped)', read_only=True,
+            float_range=(0.0, 1e9))).value
         self.min_subscribers = self.declare_parameter('min_subscribers', 1, descriptor(
             'tick 0 waits until /joint_states and /ee_position have this many subscribers '
             '(e.g. 2: controller and recorder)', read_only=True, int_range=(0, 1000))).value
@@ -111,8 +117,8 @@ class SimRobotNode(PackageNode):
             'write timing statistics and rejection counters as JSON here at exit (\'\': no)',
             read_only=True)).value
         self.clock_gate = self.declare_parameter('wait_for_clock_subscriber', True, descriptor(
-            'lockstep: tick 0 also waits for a /clock subscriber (the reference node); false '
-            'when the controller evaluates the reference itself', read_only=True,
+            'tick 0 also waits for a /clock subscriber (the reference node); false when the '
+            'controller evaluates the reference itself', read_only=True,
             type_=ParameterType.PARAMETER_BOOL)).value
         self.ground_truth = self.declare_parameter('publish_ground_truth', False, descriptor(
             'also publish ground truth on /sim_robot/ground_truth/* (never seen by a controller)',
@@ -179,6 +185,7 @@ class SimRobotNode(PackageNode):
         self._mode_thread.start()
         self._publish_mode()
         self._gate = self.create_wall_timer(POLL_PERIOD, self._poll_start)
+        self.private_parameters = set(TABLES['sim_robot']) | {'overrides'}
         lim = self._robot.limits
         self.get_logger().info(
             f'{self.mode} mode, {n} joints, control period {self.period * 1e3:g} ms, '
@@ -201,11 +208,10 @@ class SimRobotNode(PackageNode):
     def _missing_peers(self) -> list[str]:
         """What tick 0 still waits for (empty: go)."""
         missing = []
-        if self.mode == 'lockstep':
-            if self._sub_cmd.get_publisher_count() < 1:
-                missing.append(f'a publisher on {T.COMMANDS}')
-            if self.clock_gate and self._pub_clock.get_subscription_count() < 1:
-                missing.append('a /clock subscriber (the reference node)')
+        if self.mode == 'lockstep' and self._sub_cmd.get_publisher_count() < 1:
+            missing.append(f'a publisher on {T.COMMANDS}')
+        if self.clock_gate and self._pub_clock.get_subscription_count() < 1:
+            missing.append('a /clock subscriber (the reference node)')
         for pub in (self._pub_js, self._pub_ee):
             have = pub.get_subscription_count()
             if have < self.min_subscribers:

@@ -26,6 +26,7 @@ from std_srvs.srv import Trigger
 from robot_vib_ctrl import topics as T
 from robot_vib_ctrl.core.reference import make_reference
 from robot_vib_ctrl.ros import conversions as cv
+from robot_vib_ctrl.ros.recorder_node import RECORDER_QOS
 from robot_vib_ctrl.ros.runtime import COMMAND_QOS, REALTIME_SUB_QOS, STATUS_SUB_QOS
 from robot_vib_ctrl.ros.sim_robot_node import RESET, ROBOT_MODE
 
@@ -33,9 +34,11 @@ from robot_vib_ctrl.ros.sim_robot_node import RESET, ROBOT_MODE
 #: on the loaded 2-core CI machine (the default is 0.05 s)
 WATCHDOG = 0.1
 RT = ['-p', 'mode:=realtime', '-p', 'overrides:=[run.control_rate=500]']
-RT_SIM = RT + ['-p', f'watchdog_timeout:={WATCHDOG}']
+RT_SIM = RT + ['-p', f'watchdog_timeout:={WATCHDOG}',
+               '-p', 'wait_for_clock_subscriber:=false']
 #: without base vibration an arm at rest has zero joint velocity
 RT_CALM = ['-p', 'mode:=realtime', '-p', f'watchdog_timeout:={WATCHDOG}',
+           '-p', 'wait_for_clock_subscriber:=false',
            '-p', 'overrides:=[run.control_rate=500,sim_robot.vibration.enabled=false]']
 JOINTS = [f'joint{i}' for i in range(1, 6)]
 _FAULT_AT = re.compile(r'robot mode FAULT: watchdog[^\n]* at t=([0-9.]+) s')
@@ -62,7 +65,8 @@ class Watch:
         n.create_subscription(String, ROBOT_MODE,
                               lambda m: self.modes.append((time.monotonic(), m.data)),
                               STATUS_SUB_QOS)
-        n.create_subscription(JointState, T.JOINT_STATES, self._on_js, REALTIME_SUB_QOS)
+        # a deep reader (the recorder's): a probe slowed by a loaded machine loses nothing
+        n.create_subscription(JointState, T.JOINT_STATES, self._on_js, RECORDER_QOS)
         if commands:
             self.command_sub = n.create_subscription(
                 Float64MultiArray, T.COMMANDS,
@@ -331,16 +335,14 @@ def test_lockstep_watchdog_stops_on_the_wall_clock_and_reset_waits_for_a_command
     """Lockstep (the physics of the next period is integrated ahead while the controller
     computes, docs/interfaces.md): a killed controller still gives a gap-free tick sequence
     through the stop, FAULT, and after reset the robot waits for a command again."""
+    from rclpy.serialization import deserialize_message
+    from robot_vib_ctrl.ros.recorder_node import cdr_stamp_ns
     from robot_vib_ctrl.ros.runtime import LOCKSTEP_SUB_QOS
-    stamps, modes, states = [], [], []
+    stamps, modes = [], []             # raw joint states: the probe keeps up with 1 kHz
     n = probe.node
     n.create_subscription(PointStamped, T.EE_POSITION, lambda data: None, LOCKSTEP_SUB_QOS,
                           raw=True)
-
-    def on_js(m):
-        stamps.append(cv.stamp_ns(m.header.stamp))
-        states.append((cv.from_array(m.position), cv.from_array(m.velocity)))
-    n.create_subscription(JointState, T.JOINT_STATES, on_js, LOCKSTEP_SUB_QOS)
+    n.create_subscription(JointState, T.JOINT_STATES, stamps.append, LOCKSTEP_SUB_QOS, raw=True)
     n.create_subscription(String, ROBOT_MODE, lambda m: modes.append(m.data), STATUS_SUB_QOS)
     sim = node_process('sim_robot', '-p', 'watchdog_timeout:=0.2', '-p', 'min_subscribers:=2',
                        '-p', 'wait_for_clock_subscriber:=false',
@@ -352,11 +354,18 @@ def test_lockstep_watchdog_stops_on_the_wall_clock_and_reset_waits_for_a_command
     k_fault = len(stamps)
     probe.wait_for(lambda: len(stamps) > k_fault + 2100, 10, '2 s while faulted', [sim])
     ms = 1_000_000
-    assert np.array_equal(np.diff(stamps), np.full(len(stamps) - 1, ms))  # no gap, no repeat
+
+    def gap_free() -> bool:
+        """The joint-state stamps so far are 0, 1, 2... ms: no gap, no repeat."""
+        t = np.array([cdr_stamp_ns(data) for data in list(stamps)])
+        return np.array_equal(t, np.arange(len(t)) * ms)
+    assert gap_free()
     assert any(m.startswith('DECELERATING: watchdog') for m in modes)
-    held = np.array([q for q, _ in states[k_fault + 100:]])           # the brakes hold
+    states = [deserialize_message(data, JointState) for data in list(stamps)]
+    q = np.array([cv.from_array(m.position) for m in states])
+    held = q[k_fault + 100:]                                           # the brakes hold
     assert np.abs(held - held[0]).max() <= 1e-3
-    assert max(np.abs(qd).max() for _, qd in states) < 3.14           # never above the limit
+    assert max(np.abs(cv.from_array(m.velocity)).max() for m in states) < 3.14  # the limit
 
     client = n.create_client(Trigger, RESET)
     assert client.wait_for_service(timeout_sec=10)
@@ -369,7 +378,7 @@ def test_lockstep_watchdog_stops_on_the_wall_clock_and_reset_waits_for_a_command
     k_reset = len(stamps)
     time.sleep(0.5)                       # lockstep again: one new tick, then it waits
     assert len(stamps) == k_reset
-    assert np.array_equal(np.diff(stamps), np.full(len(stamps) - 1, ms))
+    assert gap_free()
     assert modes[-1] == 'RUNNING'         # the watchdog is disarmed until the next command
     stats = _stats(tmp_path / 'sim.json', sim)
     assert len(stats['faults']) == 1
@@ -382,7 +391,8 @@ def test_strict_policy_rejects_a_command_beyond_the_limits_and_faults(node_proce
     """Franka-like ``limits.policy: strict``: no shaping; a violation stops the robot."""
     w = Watch(probe)
     pub = probe.node.create_publisher(Float64MultiArray, T.COMMANDS, COMMAND_QOS)
-    strict = ['-p', 'mode:=realtime', '-p', f'watchdog_timeout:={WATCHDOG}', '-p',
+    strict = ['-p', 'mode:=realtime', '-p', f'watchdog_timeout:={WATCHDOG}',
+              '-p', 'wait_for_clock_subscriber:=false', '-p',
               'overrides:=[run.control_rate=500,sim_robot.limits.policy=strict]']
     sim = node_process('sim_robot', *strict, '-p', f'stats_file:={tmp_path / "sim.json"}')
     probe.wait_for(lambda: pub.get_subscription_count() >= 1 and len(w.js) > 10, 30,

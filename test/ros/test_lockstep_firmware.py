@@ -16,7 +16,7 @@ from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 
 from robot_vib_ctrl import topics as T
-from robot_vib_ctrl.core import closed_loop
+from robot_vib_ctrl.core import closed_loop, schema
 from robot_vib_ctrl.core.adaptive import AdaptiveNNController
 from robot_vib_ctrl.core.reference import make_reference
 from robot_vib_ctrl.core.scenario import load_scenario
@@ -73,6 +73,9 @@ def test_lockstep_stop_brakes_reset_and_tracking_again_equal_offline(node_proces
     resets before answering that tick; the arm tracks again.  The robot over DDS and the
     offline run (``simulate(resets=[1.2])``) agree to 1e-9."""
     monkeypatch.setitem(closed_loop.CONTROLLERS, 'spiked', Spiked)
+    types = schema.CONTROLLER['type']
+    monkeypatch.setitem(schema.CONTROLLER, 'type', replace(types, choices=(*types.choices,
+                                                                           'spiked')))
     duration, t_reset = 2.0, 1.2
     overrides = [f'run.duration={duration}', 'sim_robot.limits.policy=strict',
                  'sim_robot.limits.velocity=1.8', 'controller.type=spiked']
@@ -92,7 +95,8 @@ def test_lockstep_stop_brakes_reset_and_tracking_again_equal_offline(node_proces
     n.create_subscription(String, T.ROBOT_MODE, lambda m: modes.append(m.data), STATUS_SUB_QOS)
     pub = n.create_publisher(Float64MultiArray, T.COMMANDS, COMMAND_QOS)
     client = n.create_client(Trigger, T.RESET)
-    sim = node_process('sim_robot', '-p', f'overrides:={overrides}'.replace("'", ''),
+    robot_side = [o for o in overrides if not o.startswith('controller.')]   # its sections
+    sim = node_process('sim_robot', '-p', f'overrides:={robot_side}'.replace("'", ''),
                        '-p', 'wait_for_clock_subscriber:=false', '-p', 'watchdog_timeout:=5.0',
                        '-p', f'duration:={duration}')
     probe.wait_for(lambda: pub.get_subscription_count() >= 1, 30, 'the robot', [sim])

@@ -167,7 +167,10 @@ def test_params_file_configures_the_controller_with_described_parameters(params_
         assert not node.describe_parameter('varrho2').read_only
         assert node.describe_parameter('rbf.nodes').read_only          # structural
         assert node.describe_parameter('robot.a').read_only
-        assert node.describe_parameter('varrho2').floating_point_range[0].from_value == 0.0
+        # varrho2 > 0 (20), (26): the ROS range is the core's, so 0 is refused by ROS too
+        assert 0.0 < node.describe_parameter('varrho2').floating_point_range[0].from_value < 1e-300
+        zero = node.set_parameters([Parameter('varrho2', value=0.0)])[0]
+        assert not zero.successful
         # a writable gain changes the running law; a bad value or a structural key does not
         assert node.set_parameters([Parameter('varrho2', value=0.02)])[0].successful
         assert node._ctrl.P.varrho2 == 0.02
@@ -205,7 +208,8 @@ def test_a_wrongly_typed_params_file_value_is_a_clear_error(make_context, tmp_pa
     f = tmp_path / 'p.yaml'
     f.write_text('controller:\n  ros__parameters:\n    varrho2: fast\n')
     ctx = make_context(['--ros-args', '--params-file', str(f)])
-    with pytest.raises(NodeError, match="parameter 'varrho2' of controller"):
+    with pytest.raises(NodeError, match="^parameter controller.varrho2 must be a number, got "
+                                        "'fast'$"):
         ControllerNode(context=ctx)
 
 
@@ -287,3 +291,24 @@ def test_reference_follows_a_clock_that_goes_back(context):
         assert sent == [0, ms, 2 * ms, 3 * ms, 0, ms, 2 * ms]
     finally:
         node.destroy_node()
+
+
+@pytest.mark.parametrize('node, args, message', [
+    ('controller', ['-p', 'varho2:=0.01'],
+     'unknown parameter varho2 of controller (did you mean varrho2?)'),
+    ('reference', ['-p', 'omgea:=0.3'], 'unknown parameter omgea of reference (did you mean '
+                                        'omega?)'),
+    ('sim_robot', ['-p', 'inner_loop.Kd:=100.0'],
+     'unknown parameter inner_loop.Kd of sim_robot (did you mean inner_loop.K_d?)'),
+    ('sim_robot', ['-p', 'overrides:=[controller.varho2=0.01]'],
+     'unknown parameter controller.varho2 (did you mean controller.varrho2?)'),
+    ('controller', ['-p', 'varrho2:=-1.0'], 'parameter controller.varrho2 must be > 0, got -1.0'),
+])
+def test_a_node_refuses_an_unknown_or_bad_parameter_with_one_line(node_process, tmp_path, node,
+                                                                    args, message):
+    """rclpy ignores -p/--params-file names a node does not declare: the nodes do not."""
+    p = node_process(node, *args)
+    assert p.wait(timeout=60) == 1
+    log = (tmp_path / f'{node}.log').read_text()
+    assert message in log, log
+    assert 'Traceback' not in log

@@ -18,7 +18,8 @@ from std_srvs.srv import Trigger
 
 from robot_vib_ctrl import topics as T
 from robot_vib_ctrl.ros import conversions as cv
-from robot_vib_ctrl.ros.runtime import COMMAND_QOS, REALTIME_SUB_QOS, STATUS_SUB_QOS
+from robot_vib_ctrl.ros.recorder_node import RECORDER_QOS
+from robot_vib_ctrl.ros.runtime import COMMAND_QOS, STATUS_SUB_QOS
 
 VELOCITY_LIMIT = 3.14
 #: the drift a held joint may show over the hold [rad]
@@ -26,6 +27,7 @@ DRIFT = 1e-3
 #: simulated seconds of hold observed (the core test holds 10 s: test_robot_interface.py)
 HOLD = 2.0
 RT = ['-p', 'mode:=realtime', '-p', 'watchdog_timeout:=0.1',
+      '-p', 'wait_for_clock_subscriber:=false',
       '-p', 'overrides:=[run.control_rate=500]']
 MOVE = [0.2, 0.5, -0.3, 0.0, 0.0]
 
@@ -44,7 +46,7 @@ def test_a_moved_arm_is_held_where_it_stopped_and_released_without_a_jump(
     js, modes = [], []
     n.create_subscription(JointState, T.JOINT_STATES, lambda m: js.append(
         (cv.stamp_ns(m.header.stamp) * 1e-9, cv.from_array(m.position),
-         cv.from_array(m.velocity))), REALTIME_SUB_QOS)
+         cv.from_array(m.velocity))), RECORDER_QOS)          # deep: a slow probe loses nothing
     n.create_subscription(String, T.ROBOT_MODE, lambda m: modes.append(m.data), STATUS_SUB_QOS)
     pub = n.create_publisher(Float64MultiArray, T.COMMANDS, COMMAND_QOS)
     client = n.create_client(Trigger, T.RESET)
