@@ -4,7 +4,7 @@ CPU per node.  Prints figures, asserts nothing.
 
     ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST python bench/bench_ros.py [--duration 3]
         [--domain-id 190] [--rates 1000 500] [--quick] [--priority 40] [--record]
-        [--lockstep-only]
+        [--lockstep-only] [--executor rclpy] [--profile DIR]
 
 ``--record`` adds the recorder (the README's main job: four processes, lockstep, 1 kHz).
 
@@ -41,8 +41,18 @@ def cpu_seconds(pid: int) -> float | None:
     return (int(fields[11]) + int(fields[12])) / CLK_TCK     # fields 14, 15 of stat
 
 
+def node_command(name: str, executor: str = 'lean', profile: str | None = None) -> list:
+    """How to start a node: ``python -m robot_vib_ctrl.ros.<name>_node``, or through
+    bench/node.py for another executor or a profile."""
+    if executor == 'lean' and not profile:
+        return [sys.executable, '-m', f'robot_vib_ctrl.ros.{name}_node']
+    return [sys.executable, str(ROOT / 'bench' / 'node.py'), '--executor', executor,
+            *(['--profile', profile] if profile else []), name]
+
+
 def run_loop(mode: str, rate: float, reference: str, duration: float, domain: int,
-             priority: int = 0, timeout: float = 120.0, record: bool = False) -> dict:
+             priority: int = 0, timeout: float = 120.0, record: bool = False,
+             executor: str = 'lean', profile: str | None = None) -> dict:
     """One run of sim_robot + controller (+ reference, + recorder); the sim's stats and CPU
     per node."""
     with tempfile.TemporaryDirectory(prefix='bench_ros_') as tmp:
@@ -60,7 +70,7 @@ def run_loop(mode: str, rate: float, reference: str, duration: float, domain: in
         for name in names:
             with open(d / f'{name}.log', 'wb') as out:
                 procs[name] = subprocess.Popen(
-                    [sys.executable, '-m', f'robot_vib_ctrl.ros.{name}_node', '--ros-args',
+                    [*node_command(name, executor, profile), '--ros-args',
                      '--params-file', str(params)], stdout=out, stderr=subprocess.STDOUT,
                     stdin=subprocess.DEVNULL, env=env, cwd=str(d), start_new_session=True)
         cpu0, last = {}, {}
@@ -104,7 +114,7 @@ def runs(mode, a, refs):
     for rate in a.rates:
         for ref in refs:
             s = run_loop(mode, rate, ref, a.duration, a.domain_id, a.priority,
-                         record=a.record)
+                         record=a.record, executor=a.executor, profile=a.profile)
             if 'error' in s:
                 print(f'| {rate:g} | {ref} | failed: {s["error"]!r} |')
                 continue
@@ -121,12 +131,15 @@ def main() -> int:
     ap.add_argument('--priority', type=int, default=0,
                     help='realtime runs: SCHED_FIFO priority of the nodes (0: normal)')
     ap.add_argument('--record', action='store_true', help='also run the recorder')
+    ap.add_argument('--executor', choices=('lean', 'rclpy'), default='lean',
+                    help="the nodes' executor (rclpy: SingleThreadedExecutor, to compare)")
+    ap.add_argument('--profile', metavar='DIR', help='each node writes DIR/<node>.prof')
     ap.add_argument('--lockstep-only', action='store_true', help='no realtime runs')
     a = ap.parse_args()
     refs = ['internal'] if a.quick else ['topics', 'internal']
     print(f'# bench_ros: {a.duration:g} s simulated per run, {os.cpu_count()} CPUs, '
           f'domain {a.domain_id}, SCHED_FIFO priority {a.priority}, executor '
-          f'{os.environ.get("RVC_EXECUTOR", "lean")}, recorder {"on" if a.record else "off"}')
+          f'{a.executor}, recorder {"on" if a.record else "off"}')
     print('\n## lockstep: real-time factor (sim time / wall time of the loop)\n')
     print('| rate [Hz] | reference | RTF | command wait p50 / p99 [ms] | CPU/tick [ms] |')
     print('|---|---|---|---|---|')

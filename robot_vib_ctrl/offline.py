@@ -17,10 +17,7 @@ from .core.closed_loop import RunResult, simulate
 from .core.scenario import load_scenario
 from .core.sim import Measurement
 from .recording import RunWriter
-
-
-def _ns(t: float) -> int:
-    return int(round(t * 1e9))
+from .stamps import seconds_to_ns
 
 
 class RunFileSink:
@@ -31,7 +28,7 @@ class RunFileSink:
 
     def tick(self, m: Measurement, qd_c, x_des, xd_des, c) -> None:
         """Write one sample of every topic, stamped with simulation time."""
-        w, ns = self.w, _ns(m.t)
+        w, ns = self.w, seconds_to_ns(m.t)
         w.write_joint_state(T.JOINT_STATES, ns, self.joints, m.q, m.qd, m.effort)
         w.write_float64_array(T.COMMANDS, ns, qd_c)
         w.write_point(T.EE_POSITION, ns, T.BASE_FRAME, m.x)
@@ -45,7 +42,7 @@ class RunFileSink:
 
     def mode(self, t: float, mode: str) -> None:
         """The robot mode at t = 0 and at each change (``/sim_robot/robot_mode``)."""
-        self.w.write_string(T.ROBOT_MODE, _ns(t), mode)
+        self.w.write_string(T.ROBOT_MODE, seconds_to_ns(t), mode)
 
 
 def run_metadata(scenario: dict, seed: int | None) -> dict[str, str]:

@@ -14,7 +14,8 @@ from numpy.typing import NDArray
 
 from .. import topics as T
 from ..recording import read_run, RunFileError
-from ..core.tick_stats import tick_stats_metrics   # the robot's own summary: report == sim
+from ..core.tick_stats import tick_stats_metrics
+from ..stamps import seconds_to_ns   # the robot's own summary: report == sim
 from .metrics import tracking_metrics
 
 FloatArray = NDArray[np.float64]
@@ -106,8 +107,8 @@ def load_run(path, label: str | None = None, start: float | None = None,
     Raises :class:`RunFileError` with a clear message for an unreadable file or a run that
     lacks one of the required topics (joint states, commands, ee position, x_des).
     """
-    run = read_run(path, start_ns=None if start is None else int(start * 1e9),
-                   end_ns=None if end is None else int(end * 1e9), progress=progress)
+    run = read_run(path, start_ns=None if start is None else seconds_to_ns(start),
+                   end_ns=None if end is None else seconds_to_ns(end), progress=progress)
     missing = [t for t in REQUIRED if t not in run.topics or len(run.topics[t]) == 0]
     if missing:
         raise RunFileError(f'{path}: not a robot_vib_ctrl run, it has no messages on '

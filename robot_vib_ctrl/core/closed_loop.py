@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 from .adaptive import AdaptiveNNController
 from .baselines import ResolvedRate
 from .schema import Section
-from .plant import ROS2_GAMMA, ros2_step
+from .plant import ROSENBROCK2_GAMMA, rosenbrock2_step
 from .reference import make_reference
 from .robot_interface import RobotInterface
 from .sim import Measurement, SimRobot
@@ -276,8 +276,8 @@ def _run_continuous(robot: SimRobot, ctrl, ref, s: dict, sink, progress) -> RunR
             break
         if k % refresh == 0:       # a W-method allows an older W: refresh it every 1 ms
             plant.factor_W(y[:robot.n], h, ctrl.feedthrough())
-        y = ros2_step(f, solve, t, y, h, f0)
+        y = rosenbrock2_step(f, solve, t, y, h, f0)
         if progress and k % report == 0:
             progress(t, s['duration'])
     robot.set_state(N * h, y[:nP], last['u'])
-    return rec.result(ctrl.labels(), _info(robot, ctrl, s, ros2_gamma=ROS2_GAMMA))
+    return rec.result(ctrl.labels(), _info(robot, ctrl, s, rosenbrock2_gamma=ROSENBROCK2_GAMMA))

@@ -144,10 +144,10 @@ def paper_basis(q):
 
 
 @njit(cache=True)
-def ros2_W_inverse(Minv, dtau_dq, dtau_dqd, dtau_ds, dtau_du, dsdot_dq, dsdot_ds, dsdot_du,
+def rosenbrock2_W_inverse(Minv, dtau_dq, dtau_dqd, dtau_ds, dtau_du, dsdot_dq, dsdot_ds, dsdot_du,
                    K_v, gh):
     """
-    ``(I - gh J)^-1`` for the plant block ``[q, qd, s]`` of the ROS2 step.
+    ``(I - gh J)^-1`` for the plant block ``[q, qd, s]`` of the Rosenbrock2 step.
 
     J: ``qdd`` rows ``Minv [dtau_dq, dtau_dqd + dtau_du K_v, dtau_ds]``; ``sdot`` rows
     ``[dsdot_dq, dsdot_du K_v, dsdot_ds]``; ``q`` rows ``[0, I, 0]``.

@@ -2,8 +2,8 @@
 The black-box arm: stochastic dynamics (1) with the hidden loop and the base vibration (33).
 
 State ``y = [q, qd, s]`` (``s`` = hidden loop state).  Integration uses the two-stage
-Rosenbrock-W method ROS2 (Verwer et al., 1999), second order for any approximation of the
-Jacobian in ``W = I - gamma h J``; here J holds the stiff linear part: the loop gains through
+Rosenbrock-W method "ROS2" of Verwer et al. (1999), here ``rosenbrock2_*``, second order for
+any approximation of the Jacobian in ``W = I - gamma h J``; here J holds the stiff linear part: the loop gains through
 ``M(q)^-1`` (link 5: ``K_d / M_55 ~ 5e4 1/s``) and, in the continuous reference mode, the
 controller's direct feedthrough of the measured ``qd``.  Explicit RK4 would need h < 2e-5 s.
 """
@@ -15,28 +15,28 @@ from numpy.typing import NDArray
 import pinocchio as pin
 
 from .inner_loops import InnerLoop
-from .kernels import ros2_W_inverse
+from .kernels import rosenbrock2_W_inverse
 from .regressors import GammaModel
 from .robot import Robot
 from .vibration import BaseVibration
 
 FloatArray = NDArray[np.float64]
 
-#: ROS2 parameter gamma = 1 + 1/sqrt(2) (L-stable with the exact Jacobian)
-ROS2_GAMMA = 1.0 + 1.0 / np.sqrt(2.0)
+#: Rosenbrock2 parameter gamma = 1 + 1/sqrt(2) (L-stable with the exact Jacobian)
+ROSENBROCK2_GAMMA = 1.0 + 1.0 / np.sqrt(2.0)
 
 
-def ros2_step(f: Callable[[float, FloatArray], FloatArray],
+def rosenbrock2_step(f: Callable[[float, FloatArray], FloatArray],
               solve: Callable[[FloatArray], FloatArray],
               t: float, y: FloatArray, h: float, f0: FloatArray | None = None) -> FloatArray:
     """
-    One ROS2 Rosenbrock-W step.
+    One step of the two-stage Rosenbrock-W method (Verwer et al.'s ROS2).
 
     Parameters
     ----------
     f : callable ``f(t, y) -> ydot``
     solve : callable
-        ``solve(b)`` returns ``k`` with ``(I - ROS2_GAMMA h J) k = b``.
+        ``solve(b)`` returns ``k`` with ``(I - ROSENBROCK2_GAMMA h J) k = b``.
     t, y, h : float, ndarray, float
         Time [s], state, step [s].
     f0 : ndarray, optional
@@ -114,9 +114,9 @@ class Plant:
         """
         Minv = pin.computeMinverse(self.robot.model, self.robot.data, q)
         L = self.lin
-        self._W_inv = ros2_W_inverse(Minv, L.dtau_dq, L.dtau_dqd, L.dtau_ds, L.dtau_du,
+        self._W_inv = rosenbrock2_W_inverse(Minv, L.dtau_dq, L.dtau_dqd, L.dtau_ds, L.dtau_du,
                                      L.dsdot_dq, L.dsdot_ds, L.dsdot_du,
-                                     self._no_K_v if K_v is None else K_v, ROS2_GAMMA * h)
+                                     self._no_K_v if K_v is None else K_v, ROSENBROCK2_GAMMA * h)
 
     def solve_W(self, b: FloatArray) -> FloatArray:
         """Solve with the last prepared W (plant block)."""
@@ -124,4 +124,4 @@ class Plant:
 
     def step(self, t: float, y: FloatArray, qd_c: FloatArray, h: float) -> FloatArray:
         """Advance the plant by h with the command held, using the W of :meth:`factor_W`."""
-        return ros2_step(lambda tt, yy: self.rate(tt, yy, qd_c), self.solve_W, t, y, h)
+        return rosenbrock2_step(lambda tt, yy: self.rate(tt, yy, qd_c), self.solve_W, t, y, h)

@@ -3,8 +3,8 @@ Scenario files: one YAML in ``node_name: ros__parameters:`` form drives the ROS 
 offline closed loop.  Sections: ``sim_robot``, ``controller``, ``reference`` and ``run``.
 """
 
+from importlib import resources
 from pathlib import Path
-
 
 import yaml
 
@@ -15,19 +15,13 @@ SECTIONS = ('sim_robot', 'controller', 'reference', 'run')
 
 
 def package_config_dir() -> Path:
-    """The shipped ``config/`` directory (source tree, pip install or ament share)."""
-    here = Path(__file__).resolve()
-    candidates = [here.parents[2] / 'config', here.parents[1] / 'config']
-    try:  # colcon install on a real ROS system
-        from ament_index_python.packages import get_package_share_directory
-        candidates.append(Path(get_package_share_directory('robot_vib_ctrl')) / 'config')
-    except Exception:  # noqa: BLE001 - ament index absent or package not registered
-        pass
-    for c in candidates:
-        if (c / 'paper.yaml').is_file():
-            return c
-    raise FileNotFoundError('cannot find the robot_vib_ctrl config directory (looked in '
-                            + ', '.join(str(c) for c in candidates) + ')')
+    """The shipped scenarios: package data ``robot_vib_ctrl/config`` (editable or not, pip or
+    colcon; ``config/`` of the source tree links to it)."""
+    path = Path(str(resources.files('robot_vib_ctrl') / 'config'))
+    if not (path / 'paper.yaml').is_file():
+        raise FileNotFoundError(f'the robot_vib_ctrl package has no config/ ({path}): a broken '
+                                'installation')
+    return path
 
 
 def resolve_config(name: str | Path) -> Path:

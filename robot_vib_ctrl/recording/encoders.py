@@ -18,13 +18,14 @@ import struct
 
 import numpy as np
 
+from ..stamps import NS_PER_S
+
 JOINT_STATE = 'sensor_msgs/msg/JointState'
 FLOAT64_MULTI_ARRAY = 'std_msgs/msg/Float64MultiArray'
 POINT_STAMPED = 'geometry_msgs/msg/PointStamped'
 VECTOR3_STAMPED = 'geometry_msgs/msg/Vector3Stamped'
 
 ENCAPSULATION = b'\x00\x01\x00\x00'
-NS_PER_S = 1_000_000_000
 JOINT_STATE_FIELDS = ('position', 'velocity', 'effort')
 
 _U32 = struct.Struct('<I')

@@ -35,6 +35,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from .. import topics as T
+from ..stamps import ns_to_seconds
 from . import conversions as cv
 from .parameters import SectionParameters
 from .runtime import (COMMAND_QOS, LOCKSTEP_SUB_QOS, NodeError, PackageNode,
@@ -229,7 +230,7 @@ class ControllerNode(PackageNode):
         q, qd = inputs['js']
         c = self._c
         if self._ref is not None:
-            x_des, xd_des = self._ref(cv.ns_to_seconds(ns))
+            x_des, xd_des = self._ref(ns_to_seconds(ns))
         else:
             x_des, xd_des = inputs['x_des'], inputs['xd_des']
         if not all(np.all(np.isfinite(v)) for v in (q, qd, inputs['x'], x_des, xd_des)):

@@ -17,21 +17,12 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
+from ..stamps import NS_PER_S
+
 FloatArray = NDArray[np.float64]
-NS_PER_S = 1_000_000_000
 
 
 # ------------------------------------------------------------------------------------ time
-def seconds_to_ns(t: float) -> int:
-    """Simulation time [s] -> int nanoseconds (rounded to the nearest ns)."""
-    return int(round(t * 1e9))
-
-
-def ns_to_seconds(ns: int) -> float:
-    """Int nanoseconds -> seconds."""
-    return ns / 1e9
-
-
 def time_msg(ns: int) -> Time:
     """``builtin_interfaces/Time`` of int nanoseconds (ns >= 0)."""
     return Time(sec=ns // NS_PER_S, nanosec=ns % NS_PER_S)

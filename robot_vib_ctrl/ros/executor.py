@@ -5,7 +5,7 @@ Why: rclpy's ``SingleThreadedExecutor`` (Jazzy) rebuilds its wait set on every w
 each callback in a ``Task`` coroutine and triggers its own guard condition twice per
 callback, which wakes the next wait at once for an empty round.  On this project's 2-core
 machine that made it 20-30 % of each node's CPU per tick (bench/bench_ros.py with
-``RVC_EXECUTOR=rclpy``: lockstep 1 kHz 0.61x real time vs 0.74-0.81x, realtime 500 Hz fresh
+``--executor rclpy``: lockstep 1 kHz 0.61x real time vs 0.74-0.81x, realtime 500 Hz fresh
 commands 0.87-0.96 vs 0.97-0.995; docs/interfaces.md, Speed).
 
 This executor keeps one ``rcl`` wait set per set of entities (rebuilt only when the node

@@ -33,6 +33,18 @@ ROOT = Path(__file__).resolve().parents[2]
 #: longest command wait measured in the 25 s main job (docs/interfaces.md, Speed)
 LOCKSTEP_WATCHDOG = 5.0
 NODES = ('sim_robot', 'reference', 'controller')
+#: arguments of a launch, ``name: (default, description)``: ``robot_vib_ctrl ros`` and
+#: launch/lockstep.launch.py both take them from here ('' = the scenario's or the launcher's)
+LAUNCH_ARGUMENTS = {
+    'scenario': ('ros', 'shipped scenario name (paper, ros, compare15) or a YAML path'),
+    'overrides': ('', 'section.key=value overrides, separated by spaces'),
+    'mode': ('lockstep', 'lockstep or realtime'),
+    'duration': ('', "simulated seconds ('': the scenario's run.duration)"),
+    'reference': ('topics', 'topics (the reference node) or internal (in the controller)'),
+    'record': ('', "run directory to record into ('': no recorder)"),
+    'watchdog_timeout': ('', "the sim's command watchdog [s] ('': 5 s in lockstep, the "
+                         "node's 0.05 s in realtime)"),
+}
 #: default SCHED_FIFO priority of the loop's nodes in realtime mode (ros2_control uses 50 for
 #: its control thread; below it, so a real controller manager on the machine wins)
 REALTIME_PRIORITY = 40
@@ -78,14 +90,26 @@ def node_env(domain_id: int, logdir: Path, base: dict | None = None) -> dict:
     return env
 
 
+def node_names(record: bool, reference: str) -> tuple[str, ...]:
+    """The nodes of a launch, the recorder first (it must listen before tick 0)."""
+    return (('recorder',) if record else ()) + tuple(
+        n for n in NODES if not (n == 'reference' and reference == 'internal'))
+
+
 def write_params(path: Path, scenario: str, overrides: list[str], duration: float, *,
                  mode: str = 'lockstep', record_dir: Path | None = None,
-                 ground_truth: bool = False, adaptive_state: bool = True,
+                 ground_truth: bool = False, adaptive_state: bool | None = None,
                  reference: str = 'topics', node_params: dict | None = None,
                  priority: int = 0, sim_stats: Path | None = None) -> Path:
     """The parameter file of all nodes (``node: ros__parameters:`` blocks); ``priority`` is
     the ``realtime_priority`` of the loop's nodes (not the recorder's); ``node_params``
-    adds ``{node: {parameter: value}}``."""
+    adds ``{node: {parameter: value}}``; ``adaptive_state`` (record the controller's
+    estimates) defaults to whether the scenario's controller has any."""
+    if adaptive_state is None:
+        from ..core.closed_loop import make_controller
+        from ..core.scenario import load_scenario
+        adaptive_state = bool(make_controller(load_scenario(
+            scenario, list(overrides))['controller']).labels())
     def common(**extra):
         p = {'scenario': scenario, 'mode': mode}
         if priority:
@@ -122,6 +146,13 @@ def write_params(path: Path, scenario: str, overrides: list[str], duration: floa
         params.setdefault(node, {'ros__parameters': {}})['ros__parameters'].update(extra)
     path.write_text(yaml.safe_dump(params, sort_keys=False))
     return path
+
+
+def scenario_duration(scenario: str, overrides) -> float:
+    """The scenario's ``run.duration`` [s] (with its overrides)."""
+    from ..core.closed_loop import run_settings
+    from ..core.scenario import load_scenario
+    return run_settings(load_scenario(scenario, list(overrides or []))['run'])['duration']
 
 
 def checked_scenario(scenario: str, overrides, duration: float) -> dict:
@@ -230,8 +261,7 @@ def launch(scenario: str = 'ros', overrides: list[str] | None = None, duration: 
                           adaptive_state=bool(controller.labels()), reference=reference,
                           node_params=node_params, priority=priority, sim_stats=sim_stats)
     env = node_env(env_domain_id, logdir)
-    names = (('recorder',) if record else ()) + tuple(
-        n for n in NODES if not (n == 'reference' and reference == 'internal'))
+    names = node_names(record, reference)
     timeout = 60.0 + 20.0 * duration if timeout is None else timeout
     procs: dict[str, subprocess.Popen] = {}
     killed, stopped, timed_out = [], [], False
@@ -281,8 +311,8 @@ def launch(scenario: str = 'ros', overrides: list[str] | None = None, duration: 
 def add_subparser(sub) -> None:
     """Register ``robot_vib_ctrl ros`` (the hook of :mod:`robot_vib_ctrl.cli`)."""
     r = sub.add_parser('ros', help='run a scenario over ROS 2: one process per node, recorded')
-    r.add_argument('config', nargs='?', default='ros',
-                   help='shipped config name (paper, ros) or a YAML path [ros]')
+    r.add_argument('config', nargs='?', default=LAUNCH_ARGUMENTS['scenario'][0],
+                   help=f"{LAUNCH_ARGUMENTS['scenario'][1]} [%(default)s]")
     r.add_argument('--set', action='append', default=[], metavar='SECTION.KEY=VALUE',
                    help='override a parameter (repeatable)')
     r.add_argument('--duration', type=float, default=None,
@@ -290,7 +320,8 @@ def add_subparser(sub) -> None:
     r.add_argument('--domain-id', type=int, default=None,
                    help='ROS_DOMAIN_ID of the nodes [$ROS_DOMAIN_ID or 150]')
     r.add_argument('--logdir', default=None, help='logs and run directory [ros_logs/<time>]')
-    r.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep')
+    r.add_argument('--mode', choices=('lockstep', 'realtime'),
+                   default=LAUNCH_ARGUMENTS['mode'][0])
     r.add_argument('--no-record', action='store_true', help='do not start the recorder')
     r.add_argument('--ground-truth', action='store_true',
                    help='publish and record the ground-truth topics')
@@ -307,15 +338,13 @@ def cli_main(args) -> int:
     """``robot_vib_ctrl ros``: launch with a progress bar, wait, print the outcome and the
     metrics of the recorded run."""
     from ..cli import progress_bar
-    from ..core.closed_loop import run_settings
-    from ..core.scenario import load_scenario
     domain = args.domain_id if args.domain_id is not None else int(
         os.environ.get('ROS_DOMAIN_ID', 150))
     logdir = Path(args.logdir or Path('ros_logs') / time.strftime('%Y%m%dT%H%M%S'))
     try:
         duration = args.duration
         if duration is None:
-            duration = run_settings(load_scenario(args.config, args.set)['run'])['duration']
+            duration = scenario_duration(args.config, args.set)
         checked_scenario(args.config, args.set, duration)      # before the progress bar
     except (ValueError, FileNotFoundError) as exc:
         print(f'robot_vib_ctrl ros: error: {exc}', file=sys.stderr)

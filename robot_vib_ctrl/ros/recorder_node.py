@@ -33,6 +33,7 @@ from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float64MultiArray
 
 from .. import topics as T
+from ..stamps import NS_PER_S, seconds_to_ns
 from . import conversions as cv
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -72,7 +73,7 @@ def message_class(msgtype: str):
 def cdr_stamp_ns(data: bytes) -> int:
     """Header stamp [ns] of a serialized stamped message (CDR, either endianness)."""
     sec, nanosec = _STAMP[data[1] & 1].unpack_from(data, 4)
-    return sec * cv.NS_PER_S + nanosec
+    return sec * NS_PER_S + nanosec
 
 
 def tick_stats_time_ns(data: bytes) -> int:
@@ -87,7 +88,7 @@ def tick_stats_time_ns(data: bytes) -> int:
     offset = 0
     for label, size in labels:
         if label == 't' and size > 0 and offset + size <= len(values):
-            return cv.seconds_to_ns(float(values[offset + size - 1]))
+            return seconds_to_ns(float(values[offset + size - 1]))
         offset += size
     raise ValueError(f'no values in segment t (labels {labels}, {len(values)} values)')
 
@@ -140,7 +141,7 @@ class RecorderNode(PackageNode):
             self._writer = RunWriter(output, metadata=metadata)
         except ValueError as exc:
             raise NodeError(str(exc)) from None
-        self._end_ns = cv.seconds_to_ns(self.stop_after) if self.stop_after > 0 else None
+        self._end_ns = seconds_to_ns(self.stop_after) if self.stop_after > 0 else None
         self._types = {t: T.TYPES[t] for t in topics}
         self._msg_classes = {t: message_class(ty) for t, ty in self._types.items()}
         self._subs = {}

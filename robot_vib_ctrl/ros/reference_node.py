@@ -27,6 +27,7 @@ from geometry_msgs.msg import PointStamped, Vector3Stamped
 from rosgraph_msgs.msg import Clock
 
 from .. import topics as T
+from ..stamps import ns_to_seconds, seconds_to_ns
 from . import conversions as cv
 from .parameters import SectionParameters
 from .runtime import (LOCKSTEP_SUB_QOS, NodeError, PackageNode, REALTIME_SUB_QOS,
@@ -60,7 +61,7 @@ class ReferenceNode(PackageNode):
                                              descriptor(
             'lockstep: the reference of t + control_period is published on /clock = t [s]',
             read_only=True, float_range=(1e-5, 1.0))).value
-        self._period_ns = cv.seconds_to_ns(self.period)
+        self._period_ns = seconds_to_ns(self.period)
         self.lookahead = self.declare_parameter('lookahead', LOOKAHEAD, descriptor(
             'lockstep: on /clock = t publish the reference of every tick up to t + lookahead '
             'control periods (a clicked goal then starts that much later)', read_only=True,
@@ -107,7 +108,7 @@ class ReferenceNode(PackageNode):
     def _publish(self, ns: int) -> None:
         if ns <= self._sent_ns:
             return
-        t = cv.ns_to_seconds(ns)
+        t = ns_to_seconds(ns)
         if self._goal is not None:
             self._ref.goto(self._goal, t)
             self._goal = None

@@ -19,7 +19,7 @@ from typing import Any, Callable
 import rclpy
 from rcl_interfaces.msg import (
     FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType)
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -28,11 +28,6 @@ from rclpy.signals import SignalHandlerOptions
 
 #: the main thread checks for SIGINT/SIGTERM this often [s] (the executor never times out)
 SPIN_TIMEOUT = 0.2
-#: environment variable: a directory where each node writes a cProfile of its executor thread
-PROFILE_ENV = 'RVC_PROFILE_DIR'
-#: environment variable: ``rclpy`` runs the nodes on rclpy's SingleThreadedExecutor instead
-#: of :class:`~robot_vib_ctrl.ros.executor.LeanExecutor` (for comparisons, bench/bench_ros.py)
-EXECUTOR_ENV = 'RVC_EXECUTOR'
 #: allocations between two young-generation collections in a running node (default 700)
 GC_THRESHOLD = 50_000
 #: period of the discovery polls (start gates) [s]
@@ -198,6 +193,18 @@ class PackageNode(Node):
         return mode
 
 
+def make_executor(node: PackageNode):
+    """The executor a node spins on: :class:`~robot_vib_ctrl.ros.executor.LeanExecutor`
+    (``bench/node.py`` swaps it, for comparisons)."""
+    from .executor import LeanExecutor
+    return LeanExecutor(batch_period=getattr(node, 'batch_period', None))
+
+
+def spin_executor(executor, node: PackageNode) -> None:
+    """Spin until shut down, in the worker thread (``bench/node.py`` wraps it in a profiler)."""
+    executor.spin()
+
+
 def run(make_node: Callable[[], PackageNode], args: list[str] | None = None) -> int:
     """
     The Jazzy ``main()`` pattern with owned signal handling; returns the exit status.
@@ -234,30 +241,16 @@ def run(make_node: Callable[[], PackageNode], args: list[str] | None = None) -> 
         gc.collect()
         gc.freeze()
         gc.set_threshold(GC_THRESHOLD, 50, 1000)
-        if os.environ.get(EXECUTOR_ENV, 'lean') == 'rclpy':
-            executor = SingleThreadedExecutor()
-        else:
-            from .executor import LeanExecutor
-            executor = LeanExecutor(batch_period=getattr(node, 'batch_period', None))
+        executor = make_executor(node)
         executor.add_node(node)
         failure: list[BaseException] = []
 
-        profile_dir = os.environ.get(PROFILE_ENV)
-
         def spin():
-            prof = None
-            if profile_dir:                   # profiling the callbacks (bench/bench_ros.py)
-                import cProfile
-                prof = cProfile.Profile()
-                prof.enable()
             try:
-                executor.spin()
+                spin_executor(executor, node)
             except BaseException as exc:  # noqa: BLE001 - handed to the main thread
                 failure.append(exc)
             finally:
-                if prof is not None:
-                    prof.disable()
-                    prof.dump_stats(os.path.join(profile_dir, f'{node.get_name()}.prof'))
                 node.finished.set()
 
         worker = threading.Thread(target=spin, name='executor', daemon=True)

@@ -42,6 +42,7 @@ from ..core.schema import TABLES
 from ..core.sim import ControlPeriodError
 from ..core.supervisor import DEFAULT_DECEL_LIMIT, Rejection, RobotMode
 from ..core.tick_stats import percentiles
+from ..stamps import seconds_to_ns
 from . import conversions as cv
 from .parameters import private_overrides
 from .runtime import (COMMAND_QOS, NodeError, PackageNode, POLL_PERIOD,
@@ -246,7 +247,7 @@ class SimRobotNode(PackageNode):
         m = self._robot.measure()
         if not (np.all(np.isfinite(m.q)) and np.all(np.isfinite(m.qd))):
             raise NodeError(f'the simulation diverged: non-finite joint state at t={m.t:.4f} s')
-        ns = cv.seconds_to_ns(m.t)
+        ns = seconds_to_ns(m.t)
         stamp = cv.time_msg(ns)
         self._clock_msg.clock = stamp
         if self.mode == 'lockstep' or self._pub_clock.get_subscription_count() > 0:

@@ -5,6 +5,7 @@ import pytest
 from rclpy.parameter import Parameter
 
 from robot_vib_ctrl.ros import conversions as cv
+from robot_vib_ctrl.stamps import seconds_to_ns
 
 
 def test_sim_robot_parameters_are_public_and_the_black_box_stays_hidden(context):
@@ -94,7 +95,7 @@ def test_joint_order_matches_by_name_and_rejects_unknown_or_missing():
 def test_conversions_round_trip():
     ns = 12 * 10**9 + 345
     assert cv.stamp_ns(cv.time_msg(ns)) == ns
-    assert cv.seconds_to_ns(0.0015) == 1_500_000
+    assert seconds_to_ns(0.0015) == 1_500_000
     assert cv.stamp_ns(cv.clock_msg(ns).clock) == ns
     p = cv.point_msg(ns, np.array([1.0, 2.0, 3.0]), 'base_link')
     assert p.header.frame_id == 'base_link' and cv.stamp_ns(p.header.stamp) == ns
