@@ -159,7 +159,7 @@ def test_unphysical_inertia_rejected(paper):
 
 
 def test_shipped_urdf_is_generated_from_config(robot):
-    from robot_vib_ctrl.core.scenario import package_config_dir
-    shipped = package_config_dir().parent / 'urdf' / 'robot_vib_ctrl_arm.urdf'
+    from pathlib import Path
+    shipped = Path(__file__).resolve().parents[1] / 'urdf' / 'robot_vib_ctrl_arm.urdf'
     assert shipped.read_text() == to_urdf(robot.desc), \
         'regenerate with: robot_vib_ctrl urdf paper > urdf/robot_vib_ctrl_arm.urdf'
