@@ -1,38 +1,19 @@
 """
 Command line of robot_vib_ctrl (``robot_vib_ctrl <command>`` or ``python -m robot_vib_ctrl``).
 
-Commands: ``run`` (a scenario offline, recorded to a run file, metrics printed), ``reproduce``
-(the Sec. V.1 tables) and ``urdf``.
+Commands: ``run`` (a scenario offline, recorded to a run file, metrics printed), ``ros`` (the
+same over ROS 2, one process per node), ``report`` (metrics and figures of run files),
+``recover`` (salvage a killed recording), ``reproduce`` (the Sec. V.1 tables) and ``urdf``.
 """
 
 import argparse
 import json
+import os
+from pathlib import Path
 import sys
 import time
 
-from tqdm import tqdm
-
-
-def progress_bar(desc: str):
-    bar = tqdm(total=1.0, desc=desc, file=sys.stderr, dynamic_ncols=True,
-               bar_format='{desc} {percentage:3.0f}%|{bar}|')
-    first: list = []            # (t_sim, wall) of the first update: start-up is not counted
-    last: list = [None]         # the simulation time shown: the rate changes only with it
-
-    def update(t_sim: float, duration: float) -> None:
-        if t_sim == last[0]:
-            return
-        last[0] = t_sim
-        now = time.perf_counter()
-        if not first:
-            first.append((t_sim, now))
-        bar.total = duration
-        bar.n = t_sim
-        t0, w0 = first[0]
-        wall = now - w0
-        rate = f', {(t_sim - t0) / wall:.2f}x real time' if wall > 0 and t_sim > t0 else ''
-        bar.set_description_str(f'{desc}: t = {t_sim:.2f}/{duration:.1f} s{rate}')
-    return bar, update
+from .progress import progress_bar
 
 
 def seed(text: str) -> int:
@@ -48,7 +29,7 @@ def seed(text: str) -> int:
 
 def cmd_run(args) -> int:
     """Run a scenario offline and print its metrics."""
-    from .analysis.metrics import format_metrics
+    from .metrics import format_metrics
     from .core.scenario import load_scenario
     from .offline import run_scenario
     load_scenario(args.config, args.set)             # a bad parameter: before the progress bar
@@ -112,6 +93,93 @@ def cmd_urdf(args) -> int:
     return 0
 
 
+def add_ros_parser(sub) -> None:
+    """Register ``robot_vib_ctrl ros``."""
+    from .ros.launcher import LAUNCH_ARGUMENTS
+    r = sub.add_parser('ros', help='run a scenario over ROS 2: one process per node, recorded')
+    r.add_argument('config', nargs='?', default=LAUNCH_ARGUMENTS['scenario'][0],
+                   help=f"{LAUNCH_ARGUMENTS['scenario'][1]} [%(default)s]")
+    r.add_argument('--set', action='append', default=[], metavar='SECTION.KEY=VALUE',
+                   help='override a parameter (repeatable)')
+    r.add_argument('--duration', type=float, default=None,
+                   help="simulated seconds [the scenario's run.duration]")
+    r.add_argument('--domain-id', type=int, default=None,
+                   help='ROS_DOMAIN_ID of the nodes [$ROS_DOMAIN_ID or 150]')
+    r.add_argument('--logdir', default=None, help='logs and run directory [ros_logs/<time>]')
+    r.add_argument('--mode', choices=('lockstep', 'realtime'),
+                   default=LAUNCH_ARGUMENTS['mode'][0])
+    r.add_argument('--no-record', action='store_true', help='do not start the recorder')
+    r.add_argument('--ground-truth', action='store_true',
+                   help='publish and record the ground-truth topics')
+    r.add_argument('--timeout', type=float, default=None, help='wall-clock limit [s]')
+    r.add_argument('--internal-reference', action='store_true',
+                   help='the controller evaluates the reference itself (no reference node)')
+    r.add_argument('--realtime-priority', type=int, default=None, metavar='P',
+                   help='realtime mode: SCHED_FIFO priority of the loop\'s nodes, 0 = off '
+                        '[40]; needs root or an rtprio limit')
+    r.set_defaults(func=cmd_ros)
+
+
+def cmd_ros(args) -> int:
+    """``robot_vib_ctrl ros``: launch with a progress bar, wait, print the outcome and the
+    metrics of the recorded run."""
+    from .ros.launcher import (REALTIME_PRIORITY, checked_scenario, exit_text, failure_report,
+                               launch, scenario_duration)
+    domain = args.domain_id if args.domain_id is not None else int(
+        os.environ.get('ROS_DOMAIN_ID', 150))
+    logdir = Path(args.logdir or Path('ros_logs') / time.strftime('%Y%m%dT%H%M%S'))
+    try:
+        duration = args.duration
+        if duration is None:
+            duration = scenario_duration(args.config, args.set)
+        checked_scenario(args.config, args.set, duration)      # before the progress bar
+    except (ValueError, FileNotFoundError) as exc:
+        print(f'robot_vib_ctrl ros: error: {exc}', file=sys.stderr)
+        return 2
+    priority = args.realtime_priority
+    if priority is None:
+        priority = REALTIME_PRIORITY if args.mode == 'realtime' else 0
+    bar, update = progress_bar(f'{args.config} over ROS ({args.mode})')
+    try:
+        res = launch(args.config, args.set, duration, domain, logdir, mode=args.mode,
+                     record=not args.no_record, ground_truth=args.ground_truth,
+                     timeout=args.timeout, progress=update, priority=priority,
+                     reference='internal' if args.internal_reference else 'topics')
+    except ValueError as exc:
+        bar.close()
+        print(f'error: {exc}', file=sys.stderr)
+        return 2
+    if res.ok:
+        update(duration, duration)
+    bar.close()
+    for name, code in res.returncodes.items():
+        how = ('  (SIGKILLed by the launcher)' if name in res.killed else
+               '  (stopped by the launcher)' if name in res.stopped and code else '')
+        print(f'{name:<12}exit {exit_text(code)}{how}')
+    rtf = f'{res.real_time_factor:.2f}' if res.real_time_factor is not None else 'n/a'
+    print(f'{"wall time":<12}{res.wall_time:.2f} s, real-time factor of the loop {rtf}')
+    print(f'{"logs":<12}{res.logdir}')
+    if res.ok and res.robot.get('faults'):
+        print(f'{"robot":<12}{res.robot["robot_mode"]} (faults: {res.robot["faults"]})')
+    if not res.ok:
+        print(failure_report(res), file=sys.stderr)
+    if res.run_dir is not None and (res.ok or res.returncodes.get('recorder') == 0):
+        from .analysis.runs import file_metrics, load_run
+        from .metrics import format_metrics
+        from .recording import RunFileError
+        try:
+            metrics = file_metrics(load_run(res.run_dir))
+        except (RunFileError, KeyError, ValueError) as exc:
+            print(f'the run file cannot be read ({exc})', file=sys.stderr)
+        else:
+            (res.logdir / 'metrics.json').write_text(json.dumps(metrics, indent=1))
+            if not res.ok:
+                print('metrics of the recorded part of the run:')
+            print(format_metrics(metrics))
+            print(f'{"run file":<12}{res.run_dir}  (robot_vib_ctrl report {res.run_dir})')
+    return 0 if res.ok else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Argument parser of all commands."""
     p = argparse.ArgumentParser(prog='robot_vib_ctrl', description=__doc__.split('\n\n')[0])
@@ -159,8 +227,7 @@ def build_parser() -> argparse.ArgumentParser:
     u = sub.add_parser('urdf', help="print the URDF of a scenario's robot")
     u.add_argument('config', nargs='?', default='paper')
     u.set_defaults(func=cmd_urdf)
-    from .ros.launcher import add_subparser as add_ros_subparser   # ROS layer hook
-    add_ros_subparser(sub)
+    add_ros_parser(sub)
     return p
 
 

@@ -11,10 +11,10 @@ from pathlib import Path
 from typing import Any
 
 
-from . import __version__, topics as T
-from .analysis.metrics import tracking_metrics
+from . import topics as T
+from .metrics import tracking_metrics
 from .core.closed_loop import RunResult, simulate
-from .core.scenario import load_scenario
+from .core.scenario import load_scenario, run_metadata
 from .core.sim import Measurement
 from .recording import RunWriter
 from .stamps import seconds_to_ns
@@ -43,16 +43,6 @@ class RunFileSink:
     def mode(self, t: float, mode: str) -> None:
         """The robot mode at t = 0 and at each change (``/sim_robot/robot_mode``)."""
         self.w.write_string(T.ROBOT_MODE, seconds_to_ns(t), mode)
-
-
-def run_metadata(scenario: dict, seed: int | None) -> dict[str, str]:
-    """Strings for the ``robot_vib_ctrl.run`` metadata record: every section as JSON."""
-    meta = {s: json.dumps(scenario[s], sort_keys=True, default=str)
-            for s in ('sim_robot', 'controller', 'reference', 'run')}
-    meta.update(source=json.dumps(scenario.get('_source', {})), software_version=__version__,
-                seed=str(scenario['sim_robot'].get('seed', 0) if seed is None else seed),
-                created=_dt.datetime.now(_dt.timezone.utc).isoformat(timespec='seconds'))
-    return meta
 
 
 def default_run_dir(config: str, seed: int) -> Path:

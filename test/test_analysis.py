@@ -10,7 +10,7 @@ import pytest
 
 from robot_vib_ctrl import topics as T
 from robot_vib_ctrl.analysis import plots
-from robot_vib_ctrl.analysis.metrics import tracking_metrics
+from robot_vib_ctrl.metrics import tracking_metrics
 from robot_vib_ctrl.analysis.report import make_report
 from robot_vib_ctrl.analysis.runs import differing_settings, file_metrics, load_run
 from robot_vib_ctrl.recording import RunFileError, RunWriter

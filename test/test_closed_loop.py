@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from robot_vib_ctrl.analysis.metrics import tracking_metrics
+from robot_vib_ctrl.metrics import tracking_metrics
 from robot_vib_ctrl.core.closed_loop import simulate
 from robot_vib_ctrl.core.scenario import load_scenario
 from robot_vib_ctrl.core.sim import SimRobot

@@ -1,20 +1,20 @@
-"""Structure rules: the numerical core, recording and analysis never import ROS."""
+"""
+Structure rules, held by import-linter (contracts in setup.cfg): the layers import only
+downwards (cli > analysis > ros | offline > recording > topics > core > metrics | stamps |
+progress), with no cycle between them, and nothing outside ``robot_vib_ctrl.ros`` imports ROS.
+"""
 
+from pathlib import Path
 import subprocess
 import sys
 
+ROOT = Path(__file__).resolve().parents[1]
 
-def test_core_recording_analysis_import_no_ros():
-    code = (
-        'import sys\n'
-        'import robot_vib_ctrl.core.closed_loop, robot_vib_ctrl.core.scenario\n'
-        'import robot_vib_ctrl.offline, robot_vib_ctrl.recording\n'
-        'import robot_vib_ctrl.analysis.metrics\n'
-        'import robot_vib_ctrl.analysis.reproduce, robot_vib_ctrl.cli\n'
-        'import robot_vib_ctrl.analysis.report, robot_vib_ctrl.analysis.plots\n'
-        'bad = [m for m in sys.modules if m.split(".")[0] in ("rclpy", "rosidl_runtime_py") '
-        'or m.split(".")[0].endswith("_msgs") or m.split(".")[0].endswith("_srvs")]\n'
-        'print(bad)\n'
-        'sys.exit(1 if bad else 0)\n')
-    p = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=120)
-    assert p.returncode == 0, p.stdout + p.stderr
+
+def test_import_contracts_are_kept():
+    lint = 'import sys; from importlinter.cli import lint_imports_command as c; sys.exit(c())'
+    p = subprocess.run([sys.executable, '-c', lint, '--config', str(ROOT / 'setup.cfg'),
+                        '--no-cache'], capture_output=True, text=True, timeout=300,
+                       cwd=str(ROOT))
+    assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-2000:]
+    assert 'Contracts: 2 kept, 0 broken.' in p.stdout, p.stdout[-2000:]

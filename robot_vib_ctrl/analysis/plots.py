@@ -14,7 +14,7 @@ matplotlib.use('Agg')  # noqa: E402 - headless by design (reports, CI)
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .metrics import TRANSIENT_S  # noqa: E402
+from ..metrics import TRANSIENT_S  # noqa: E402
 
 AXES = ('x', 'y', 'z')
 

@@ -19,7 +19,7 @@ from ..offline import run_scenario
 from ..core.scenario import load_scenario
 from ..core.vibration import (BaseVibration, paper_mean_square, stationary_mean_square,
                               VibrationParams)
-from .metrics import tracking_metrics
+from ..metrics import tracking_metrics
 from .report import make_report
 
 #: (label, overrides, what the paper reports: steady max |x~_j| [m], max |qd_c| [rad/s])

@@ -16,7 +16,7 @@ from .. import topics as T
 from ..recording import read_run, RunFileError
 from ..core.tick_stats import tick_stats_metrics
 from ..stamps import seconds_to_ns   # the robot's own summary: report == sim
-from .metrics import tracking_metrics
+from ..metrics import tracking_metrics
 
 FloatArray = NDArray[np.float64]
 

@@ -3,11 +3,14 @@ Scenario files: one YAML in ``node_name: ros__parameters:`` form drives the ROS 
 offline closed loop.  Sections: ``sim_robot``, ``controller``, ``reference`` and ``run``.
 """
 
+import datetime as _dt
 from importlib import resources
+import json
 from pathlib import Path
 
 import yaml
 
+from .. import __version__
 from .schema import check_scenario, set_dotted
 
 
@@ -76,3 +79,13 @@ def load_scenario(name: str | Path, overrides: list[str] | None = None) -> dict[
         check_scenario(out)
     out['_source'] = {'path': str(path), 'overrides': list(overrides or [])}
     return out
+
+
+def run_metadata(scenario: dict, seed: int | None) -> dict[str, str]:
+    """Strings for the ``robot_vib_ctrl.run`` metadata record: every section as JSON."""
+    meta = {s: json.dumps(scenario[s], sort_keys=True, default=str)
+            for s in ('sim_robot', 'controller', 'reference', 'run')}
+    meta.update(source=json.dumps(scenario.get('_source', {})), software_version=__version__,
+                seed=str(scenario['sim_robot'].get('seed', 0) if seed is None else seed),
+                created=_dt.datetime.now(_dt.timezone.utc).isoformat(timespec='seconds'))
+    return meta

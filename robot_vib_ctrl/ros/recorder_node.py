@@ -274,8 +274,7 @@ class RecorderNode(PackageNode):
             type_=ParameterType.PARAMETER_STRING_ARRAY)).value or []
         if not name:
             return {}
-        from ..core.scenario import load_scenario
-        from ..offline import run_metadata
+        from ..core.scenario import load_scenario, run_metadata
         try:
             return {T.RUN_METADATA: run_metadata(load_scenario(name, list(overrides)), None)}
         except (ValueError, FileNotFoundError) as exc:

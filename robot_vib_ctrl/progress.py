@@ -1,0 +1,32 @@
+"""
+Progress bars of long runs (offline and over ROS): a tqdm bar of simulated time with the rate
+in real-time units, counted from the first update (start-up is not counted).
+"""
+
+import sys
+import time
+
+from tqdm import tqdm
+
+
+def progress_bar(desc: str):
+    """``(bar, update)``: ``update(t_sim, duration)`` moves the bar; ``bar.close()`` ends it."""
+    bar = tqdm(total=1.0, desc=desc, file=sys.stderr, dynamic_ncols=True,
+               bar_format='{desc} {percentage:3.0f}%|{bar}|')
+    first: list = []            # (t_sim, wall) of the first update: start-up is not counted
+    last: list = [None]         # the simulation time shown: the rate changes only with it
+
+    def update(t_sim: float, duration: float) -> None:
+        if t_sim == last[0]:
+            return
+        last[0] = t_sim
+        now = time.perf_counter()
+        if not first:
+            first.append((t_sim, now))
+        bar.total = duration
+        bar.n = t_sim
+        t0, w0 = first[0]
+        wall = now - w0
+        rate = f', {(t_sim - t0) / wall:.2f}x real time' if wall > 0 and t_sim > t0 else ''
+        bar.set_description_str(f'{desc}: t = {t_sim:.2f}/{duration:.1f} s{rate}')
+    return bar, update
