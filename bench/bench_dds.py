@@ -35,9 +35,10 @@ def cpu_seconds(pid: int) -> float:
 
 def role(name: str, k: int, rounds: int, out: str) -> int:
     """One side of the ping-pong (run in a child process)."""
-    import rclpy
     from geometry_msgs.msg import PointStamped
+    import rclpy
     from std_msgs.msg import Float64MultiArray
+
     from robot_vib_ctrl.ros.executor import LeanExecutor
     from robot_vib_ctrl.ros.runtime import COMMAND_QOS, STATE_PUB_QOS
     rclpy.init()

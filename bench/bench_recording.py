@@ -18,8 +18,14 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from robot_vib_ctrl.recording import (  # noqa: E402, I100
-    DEFAULT_CHUNK_SIZE, Float64ArrayEncoder, JointStateEncoder, PointStampedEncoder,
-    read_run, RunWriter, Vector3StampedEncoder)
+    DEFAULT_CHUNK_SIZE,
+    Float64ArrayEncoder,
+    JointStateEncoder,
+    PointStampedEncoder,
+    read_run,
+    RunWriter,
+    Vector3StampedEncoder,
+)
 
 TICKS = 25_000  # 25 s at 1 kHz
 REPEAT = 3

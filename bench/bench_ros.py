@@ -33,7 +33,7 @@ CLK_TCK = os.sysconf('SC_CLK_TCK')
 
 
 def cpu_seconds(pid: int) -> float | None:
-    """utime + stime of a live process [s] (None once it is gone)."""
+    """Utime + stime of a live process [s] (None once it is gone)."""
     try:
         fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
     except (FileNotFoundError, ProcessLookupError, IndexError):
@@ -42,8 +42,10 @@ def cpu_seconds(pid: int) -> float | None:
 
 
 def node_command(name: str, executor: str = 'lean', profile: str | None = None) -> list:
-    """How to start a node: ``python -m robot_vib_ctrl.ros.<name>_node``, or through
-    bench/node.py for another executor or a profile."""
+    """
+    How to start a node: ``python -m robot_vib_ctrl.ros.<name>_node``, or through
+    bench/node.py for another executor or a profile.
+    """
     if executor == 'lean' and not profile:
         return [sys.executable, '-m', f'robot_vib_ctrl.ros.{name}_node']
     return [sys.executable, str(ROOT / 'bench' / 'node.py'), '--executor', executor,
@@ -53,8 +55,10 @@ def node_command(name: str, executor: str = 'lean', profile: str | None = None) 
 def run_loop(mode: str, rate: float, reference: str, duration: float, domain: int,
              priority: int = 0, timeout: float = 120.0, record: bool = False,
              executor: str = 'lean', profile: str | None = None) -> dict:
-    """One run of sim_robot + controller (+ reference, + recorder); the sim's stats and CPU
-    per node."""
+    """
+    One run of sim_robot + controller (+ reference, + recorder); the sim's stats and CPU
+    per node.
+    """
     with tempfile.TemporaryDirectory(prefix='bench_ros_') as tmp:
         d = Path(tmp)
         stats_file = d / 'sim_stats.json'

@@ -14,8 +14,8 @@ then checks by simulation how long the sampled closed loop stays bounded.
 """
 
 import argparse
-import sys
 from pathlib import Path
+import sys
 
 import numpy as np
 import scipy.linalg

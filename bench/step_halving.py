@@ -9,8 +9,8 @@ reference step.  Prints max |x_h - x_ref| over the run and the observed order.
 """
 
 import argparse
-import sys
 from pathlib import Path
+import sys
 
 import numpy as np
 

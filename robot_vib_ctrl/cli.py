@@ -17,7 +17,7 @@ from .progress import progress_bar
 
 
 def seed(text: str) -> int:
-    """argparse type of ``--seed``: an integer >= 0 (numpy's SeedSequence takes no other)."""
+    """Argparse type of ``--seed``: an integer >= 0 (numpy's SeedSequence takes no other)."""
     try:
         value = int(text)
     except ValueError:
@@ -29,8 +29,8 @@ def seed(text: str) -> int:
 
 def cmd_run(args) -> int:
     """Run a scenario offline and print its metrics."""
-    from .metrics import format_metrics
     from .core.scenario import load_scenario
+    from .metrics import format_metrics
     from .offline import run_scenario
     load_scenario(args.config, args.set)             # a bad parameter: before the progress bar
     bar, update = progress_bar(f'{args.config}') if not args.quiet else (None, None)
@@ -115,16 +115,24 @@ def add_ros_parser(sub) -> None:
     r.add_argument('--internal-reference', action='store_true',
                    help='the controller evaluates the reference itself (no reference node)')
     r.add_argument('--realtime-priority', type=int, default=None, metavar='P',
-                   help='realtime mode: SCHED_FIFO priority of the loop\'s nodes, 0 = off '
+                   help="realtime mode: SCHED_FIFO priority of the loop's nodes, 0 = off "
                         '[40]; needs root or an rtprio limit')
     r.set_defaults(func=cmd_ros)
 
 
 def cmd_ros(args) -> int:
-    """``robot_vib_ctrl ros``: launch with a progress bar, wait, print the outcome and the
-    metrics of the recorded run."""
-    from .ros.launcher import (REALTIME_PRIORITY, checked_scenario, exit_text, failure_report,
-                               launch, scenario_duration)
+    """
+    ``robot_vib_ctrl ros``: launch with a progress bar, wait, print the outcome and the
+    metrics of the recorded run.
+    """
+    from .ros.launcher import (
+        checked_scenario,
+        exit_text,
+        failure_report,
+        launch,
+        REALTIME_PRIORITY,
+        scenario_duration,
+    )
     domain = args.domain_id if args.domain_id is not None else int(
         os.environ.get('ROS_DOMAIN_ID', 150))
     logdir = Path(args.logdir or Path('ros_logs') / time.strftime('%Y%m%dT%H%M%S'))
@@ -198,7 +206,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument('--json', help='also write the metrics to this JSON file')
     r.add_argument('--quiet', action='store_true', help='no progress bar')
     r.set_defaults(func=cmd_run)
-    rp = sub.add_parser('reproduce', help="Sec. V.1 cases over seeds, as Markdown tables")
+    rp = sub.add_parser('reproduce', help='Sec. V.1 cases over seeds, as Markdown tables')
     rp.add_argument('configs', nargs='*', default=['paper', 'ros'],
                     help='scenarios to run the cases with [paper ros]')
     rp.add_argument('--seeds', type=int, nargs='+', default=[1, 2, 3])

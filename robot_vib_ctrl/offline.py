@@ -10,12 +10,11 @@ import json
 from pathlib import Path
 from typing import Any
 
-
 from . import topics as T
-from .metrics import tracking_metrics
 from .core.closed_loop import RunResult, simulate
 from .core.scenario import load_scenario, run_metadata
 from .core.sim import Measurement
+from .metrics import tracking_metrics
 from .recording import RunWriter
 from .stamps import seconds_to_ns
 

@@ -10,9 +10,9 @@ import pytest
 
 from robot_vib_ctrl import topics as T
 from robot_vib_ctrl.analysis import plots
-from robot_vib_ctrl.metrics import tracking_metrics
 from robot_vib_ctrl.analysis.report import make_report
 from robot_vib_ctrl.analysis.runs import differing_settings, file_metrics, load_run
+from robot_vib_ctrl.metrics import tracking_metrics
 from robot_vib_ctrl.recording import RunFileError, RunWriter
 
 matplotlib.use('Agg')
@@ -20,8 +20,10 @@ JOINTS = ['joint1', 'joint2', 'joint3', 'joint4', 'joint5']
 
 
 def tick_stats(ticks=250, period=0.01):
-    """Per-tick statistics of a realtime run from t = 0.5 s: every 5th tick is stale (command
-    age 11 ms instead of 1 ms), every 50th comes 2.5 T after the previous one."""
+    """
+    Per-tick statistics of a realtime run from t = 0.5 s: every 5th tick is stale (command
+    age 11 ms instead of 1 ms), every 50th comes 2.5 T after the previous one.
+    """
     i = np.arange(ticks)
     fresh = (i % 5 != 4).astype(float)
     interval = np.where(i % 50 == 0, 2.5 * period, period)
@@ -42,8 +44,10 @@ def write_tick_stats(w, stats, batch):
 
 def synthetic_run(path, *, ground_truth=True, estimates=True, varrho2=0.5, T_end=14.0, dt=0.01,
                   extra=None):
-    """A run with x~ = 0.1 exp(-t) on x, 1e-3 on z, and qd_c = a ramp of slope 1 rad/s^2;
-    ``extra(writer)`` writes more."""
+    """
+    A run with x~ = 0.1 exp(-t) on x, 1e-3 on z, and qd_c = a ramp of slope 1 rad/s^2;
+    ``extra(writer)`` writes more.
+    """
     meta = {T.RUN_METADATA: {'controller': json.dumps({'varrho2': varrho2}),
                              'run': json.dumps({'duration': T_end})}}
     with RunWriter(path, metadata=meta) as w:

@@ -1,5 +1,7 @@
-"""Baseline [15] (robot_vib_ctrl.core.wang2020): equations (B1)-(B8), Lyapunov identity,
-configuration, and the closed loop of config/compare15.yaml (docs/model.md, "Baseline [15]")."""
+"""
+Baseline [15] (robot_vib_ctrl.core.wang2020): equations (B1)-(B8), Lyapunov identity,
+configuration, and the closed loop of config/compare15.yaml (docs/model.md, "Baseline [15]").
+"""
 
 import numpy as np
 import pinocchio as pin

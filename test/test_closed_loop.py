@@ -7,13 +7,13 @@ import sys
 import numpy as np
 import pytest
 
-from robot_vib_ctrl.metrics import tracking_metrics
+from robot_vib_ctrl import topics as T
 from robot_vib_ctrl.core.closed_loop import simulate
 from robot_vib_ctrl.core.scenario import load_scenario
 from robot_vib_ctrl.core.sim import SimRobot
+from robot_vib_ctrl.metrics import tracking_metrics
 from robot_vib_ctrl.offline import run_scenario
 from robot_vib_ctrl.recording import read_run
-from robot_vib_ctrl import topics as T
 
 
 def err(r):

@@ -5,7 +5,11 @@ import pinocchio as pin
 import pytest
 
 from robot_vib_ctrl.core.regressors import (
-    ExcitationRegressor, KinematicRegressor, PaperGamma, PhysicalGamma)
+    ExcitationRegressor,
+    KinematicRegressor,
+    PaperGamma,
+    PhysicalGamma,
+)
 from robot_vib_ctrl.core.robot import RobotDescription, to_urdf
 
 

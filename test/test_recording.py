@@ -9,13 +9,24 @@ from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 import numpy as np
 import pytest
-from robot_vib_ctrl.recording import (
-    FLOAT64_MULTI_ARRAY, Float64ArrayEncoder, JOINT_STATE, JointStateEncoder,
-    message_definition, POINT_STAMPED, PointStampedEncoder, read_run, RunFileError, RunWriter,
-    VECTOR3_STAMPED, Vector3StampedEncoder)
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import get_typestore, Stores
 import yaml
+
+from robot_vib_ctrl.recording import (
+    FLOAT64_MULTI_ARRAY,
+    Float64ArrayEncoder,
+    JOINT_STATE,
+    JointStateEncoder,
+    message_definition,
+    POINT_STAMPED,
+    PointStampedEncoder,
+    read_run,
+    RunFileError,
+    RunWriter,
+    VECTOR3_STAMPED,
+    Vector3StampedEncoder,
+)
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 T0 = 1_700_000_000_123_456_789
@@ -173,7 +184,7 @@ def test_fast_decoders_agree_with_generic_decoder(tmp_path):
     path = tmp_path / 'run'
     write_sample_run(path, ticks=20)
     run = read_run(path)
-    seen = {topic: 0 for topic in run.topics}
+    seen = dict.fromkeys(run.topics, 0)
     with open(path / 'run_0.mcap', 'rb') as stream:
         decoded = list(make_reader(stream, decoder_factories=[DecoderFactory()])
                        .iter_decoded_messages())
@@ -324,7 +335,7 @@ def test_rosbag2_metadata_and_rosbags_reader(tmp_path):
             '/controller/adaptive_state': (FLOAT64_MULTI_ARRAY, 30),
         }
         assert reader.message_count == 150
-        read = {topic: 0 for topic in counts}
+        read = dict.fromkeys(counts, 0)
         for connection, timestamp, data in reader.messages():
             msg = TYPESTORE.deserialize_cdr(data, connection.msgtype)
             i = read[connection.topic]
@@ -332,7 +343,7 @@ def test_rosbag2_metadata_and_rosbags_reader(tmp_path):
             if connection.topic == '/joint_states':
                 np.testing.assert_array_equal(msg.position, values['q'][i])
                 assert timestamp == values['stamps'][i]
-    assert read == {topic: 30 for topic in counts}
+    assert read == dict.fromkeys(counts, 30)
 
 
 def test_overwrite_refusal(tmp_path):

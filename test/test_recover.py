@@ -13,7 +13,7 @@ import pytest
 from robot_vib_ctrl import topics as T
 from robot_vib_ctrl.recording import read_run, recover, RunFileError, RunWriter
 
-WRITER = r'''
+WRITER = r"""
 import sys, time
 import numpy as np
 from robot_vib_ctrl.recording import RunWriter
@@ -29,7 +29,7 @@ while True:
     if k % 500 == 0:
         with open(progress, 'w') as f:
             f.write(str(k))
-'''
+"""
 
 
 def test_truncated_file_is_recovered(tmp_path):
@@ -103,9 +103,11 @@ def _record_boundaries(data: bytes) -> list[tuple[int, int, int]]:
 
 
 def test_recover_never_fails_at_any_truncation_and_keeps_every_complete_chunk(tmp_path):
-    """Truncation at every record boundary (and one byte either side) and at random offsets:
+    """
+    Truncation at every record boundary (and one byte either side) and at random offsets:
     a RunFileError when not even the header is left, else a run holding a prefix of the
-    messages that includes every chunk completed before the cut.  Nothing is left behind."""
+    messages that includes every chunk completed before the cut.  Nothing is left behind.
+    """
     CHUNK = 0x06
     with RunWriter(tmp_path / 'run', metadata={T.RUN_METADATA: {'seed': '3'}},
                    chunk_size=2048) as w:

@@ -13,7 +13,7 @@ from robot_vib_ctrl.core.robot_interface import RobotInterface
 from robot_vib_ctrl.core.scenario import load_scenario
 from robot_vib_ctrl.core.sim import ControlPeriodError
 from robot_vib_ctrl.core.supervisor import RobotMode
-from robot_vib_ctrl.core.tick_stats import TickStats, tick_stats_metrics
+from robot_vib_ctrl.core.tick_stats import tick_stats_metrics, TickStats
 
 T = 1e-3
 VELOCITY_LIMIT = 3.14        # the shipped scenarios' sim_robot.limits.velocity
@@ -83,9 +83,11 @@ def test_a_period_that_is_no_multiple_of_the_physics_step_is_refused():
 
 @pytest.mark.parametrize('stop', ['silence', 'non_finite'])
 def test_the_protective_stop_holds_the_arm_where_it_stopped(stop):
-    """The failing case of issue 8: the arm is moved away from its initial pose (joint 2 lifted
+    """
+    The failing case of issue 8: the arm is moved away from its initial pose (joint 2 lifted
     at 0.5 rad/s, joint 3 at -0.3 rad/s for 1 s), then the commands stop.  Without brakes the
-    PI loop (30) with a frozen q_c let it fall ~3 rad at up to 2.6 rad/s."""
+    PI loop (30) with a frozen q_c let it fall ~3 rad at up to 2.6 rad/s.
+    """
     robot = _robot(watchdog_timeout=0.05)
     record = []
     move = np.array([0.2, 0.5, -0.3, 0.0, 0.0])
@@ -168,8 +170,10 @@ def test_a_weak_brake_slips_under_gravity_and_a_moving_joint_slides_to_rest():
 
 
 def test_effort_is_a_sensor_reading_not_the_hidden_torque():
-    """The least-squares fit of issue 8 on 5 s of public data: with the exact torque it
-    recovers K_d = K_i = 10 to 1e-14 N m; the sensor leaves the residual at its noise."""
+    """
+    The least-squares fit of issue 8 on 5 s of public data: with the exact torque it
+    recovers K_d = K_i = 10 to 1e-14 N m; the sensor leaves the residual at its noise.
+    """
     robot = _robot()
     rng = np.random.default_rng(0)
     f, phase = rng.uniform(0.2, 2.0, 5), rng.uniform(0, 6, 5)
@@ -203,8 +207,10 @@ def test_effort_is_a_sensor_reading_not_the_hidden_torque():
 
 
 def test_delay_queue_gives_the_same_numbers_in_either_call_order():
-    """delay 1: the period's command is known before the new one arrives, so the node may
-    integrate first (pipelining); both orders hold u_{k-1} in period k."""
+    """
+    Delay 1: the period's command is known before the new one arrives, so the node may
+    integrate first (pipelining); both orders hold u_{k-1} in period k.
+    """
     a, b = _robot(delay_periods=1), _robot(delay_periods=1)
     rng = np.random.default_rng(1)
     held = []
@@ -264,9 +270,11 @@ def test_watchdog_changes_at_runtime_are_guarded():
 
 
 def test_offline_reset_is_the_operators_request_at_a_tick():
-    """simulate(resets=...) is /sim_robot/reset at a tick: a strict velocity limit below the
+    """
+    simulate(resets=...) is /sim_robot/reset at a tick: a strict velocity limit below the
     controller's 1.5 rad/s stops the robot at once, the brakes hold, the reset clears the
-    fault, and the next command (1.5 rad/s again) stops it again."""
+    fault, and the next command (1.5 rad/s again) stops it again.
+    """
     sc = load_scenario('ros', ['run.duration=1.0', 'sim_robot.limits.policy=strict',
                                'sim_robot.limits.velocity=1.4'])
     r = simulate(sc, resets=[0.5])

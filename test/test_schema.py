@@ -73,17 +73,21 @@ def test_defaults_are_what_the_core_uses():
 
 
 def _functions_citing(module, tag: str):
-    """The functions of ``module`` (numba-compiled ones by their Python source) whose
-    docstring cites ``tag``."""
+    """
+    The functions of ``module`` (numba-compiled ones by their Python source) whose
+    docstring cites ``tag``.
+    """
     fns = (getattr(obj, 'py_func', obj) for obj in vars(module).values())
     return [fn for fn in fns if inspect.isfunction(fn) and fn.__module__ == module.__name__
             and tag in (fn.__doc__ or '')]
 
 
 def test_equation_tags_of_the_schema_are_those_of_the_functions():
-    """Every equation a parameter's description cites is cited by a function of the core that
+    """
+    Every equation a parameter's description cites is cited by a function of the core that
     takes that parameter (by its argument name), and the tags in the description are the
-    schema's ``eq``: the description a user reads in ``ros2 param describe`` is right."""
+    schema's ``eq``: the description a user reads in ``ros2 param describe`` is right.
+    """
     checked = 0
     for section, table in schema.TABLES.items():
         for key, spec in table.items():
@@ -108,5 +112,5 @@ def test_descriptions_read_like_a_datasheet():
     d = schema.CONTROLLER['varrho2'].describe()
     assert d == 'varrho_2 of (20) and (26) (> 0)'
     assert schema.SIM_ROBOT['physics_dt'].describe() == ('integration step of (1) with the '
-                                                         "hidden loop [s] (> 0; default 0.001)")
+                                                         'hidden loop [s] (> 0; default 0.001)')
     assert schema.RUN['delay_periods'].range_text() == 'in [0, 1]'

@@ -4,7 +4,11 @@ import numpy as np
 import pytest
 
 from robot_vib_ctrl.core.vibration import (
-    BaseVibration, paper_mean_square, stationary_mean_square, VibrationParams)
+    BaseVibration,
+    paper_mean_square,
+    stationary_mean_square,
+    VibrationParams,
+)
 
 PAPER = VibrationParams(np.full(3, 0.5), np.full(3, 2.0), 0.05)
 

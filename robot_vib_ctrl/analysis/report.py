@@ -8,9 +8,8 @@ from pathlib import Path
 import sys
 import time
 
-from tqdm import tqdm
-
 import matplotlib.pyplot as plt
+from tqdm import tqdm
 
 from ..recording import RunFileError
 from . import plots
@@ -34,7 +33,7 @@ def _freshness_lines(metrics: dict) -> list[str]:
     """Realtime runs: fresh ratio, command age and tick timing (``/sim_robot/tick_stats``)."""
     lines = ['', '## Realtime command freshness', '',
              'Per tick of the realtime sim: was a command received since the previous tick '
-             '(fresh), how old the held command was, wall time between ticks (cf. Franka\'s '
+             "(fresh), how old the held command was, wall time between ticks (cf. Franka's "
              '`control_command_success_rate`).', '',
              '| run | measured ticks | fresh ratio | command age p50/p99/max [ms] | '
              'tick interval error p50/p99/max [ms] | late ticks (> 1.5 T) |',

@@ -15,11 +15,15 @@ import time
 import numpy as np
 
 from ..core.closed_loop import simulate
-from ..offline import run_scenario
 from ..core.scenario import load_scenario
-from ..core.vibration import (BaseVibration, paper_mean_square, stationary_mean_square,
-                              VibrationParams)
+from ..core.vibration import (
+    BaseVibration,
+    paper_mean_square,
+    stationary_mean_square,
+    VibrationParams,
+)
 from ..metrics import tracking_metrics
+from ..offline import run_scenario
 from .report import make_report
 
 #: (label, overrides, what the paper reports: steady max |x~_j| [m], max |qd_c| [rad/s])

@@ -13,10 +13,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import topics as T
-from ..recording import read_run, RunFileError
 from ..core.tick_stats import tick_stats_metrics
-from ..stamps import seconds_to_ns   # the robot's own summary: report == sim
 from ..metrics import tracking_metrics
+from ..recording import read_run, RunFileError
+from ..stamps import seconds_to_ns  # the robot's own summary: report == sim
 
 FloatArray = NDArray[np.float64]
 

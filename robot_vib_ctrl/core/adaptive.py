@@ -13,11 +13,17 @@ from numba import njit
 import numpy as np
 from numpy.typing import NDArray
 
+from .kernels import (
+    dh_axes,
+    excitation_G,
+    excitation_Q,
+    kinematic_terms,
+    paper_basis,
+    unit_jacobians,
+)
 from .params import section
-from .kernels import (dh_axes, excitation_G, excitation_Q, kinematic_terms, paper_basis,
-                      unit_jacobians)
-from .rbf import RBFNetwork, rbf_basis
-from .regressors import ExcitationRegressor, KinematicRegressor, UnitJacobians, make_gamma
+from .rbf import rbf_basis, RBFNetwork
+from .regressors import ExcitationRegressor, KinematicRegressor, make_gamma, UnitJacobians
 from .robot import Robot, RobotDescription
 from .schema import Section
 
@@ -212,8 +218,10 @@ class AdaptiveParams:
     @classmethod
     def from_mapping(cls, p: Mapping[str, Any], n: int,
                      theta_nominal: FloatArray) -> 'AdaptiveParams':
-        """Validate and build from the ``controller`` section (defaults and ranges:
-        :mod:`robot_vib_ctrl.core.schema`); every error names its parameter."""
+        """
+        Validate and build from the ``controller`` section (defaults and ranges:
+        :mod:`robot_vib_ctrl.core.schema`); every error names its parameter.
+        """
         S = Section('controller')
         theta0 = S.get(p, 'theta_hat0')
         if isinstance(theta0, str):

@@ -5,9 +5,9 @@ from typing import Any, Mapping
 import numpy as np
 
 from .adaptive import Evaluation, limit_command, pinv
-from .schema import Section
 from .regressors import KinematicRegressor
 from .robot import Robot, RobotDescription
+from .schema import Section
 
 
 class ResolvedRate:

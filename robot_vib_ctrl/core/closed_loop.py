@@ -22,10 +22,10 @@ from numpy.typing import NDArray
 
 from .adaptive import AdaptiveNNController
 from .baselines import ResolvedRate
-from .schema import Section
 from .plant import ROSENBROCK2_GAMMA, rosenbrock2_step
 from .reference import make_reference
 from .robot_interface import RobotInterface
+from .schema import Section
 from .sim import Measurement, SimRobot
 from .wang2020 import WangObserverAdaptive
 

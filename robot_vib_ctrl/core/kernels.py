@@ -5,8 +5,8 @@ They are plain loops over small arrays, compiled once (``cache=True`` keeps the 
 in ``__pycache__``).  Each is checked against its numpy definition in the tests.
 """
 
-import numpy as np
 from numba import njit
+import numpy as np
 
 
 @njit(cache=True)

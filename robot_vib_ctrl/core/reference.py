@@ -120,8 +120,10 @@ class Retargetable:
 
 
 def make_retargetable(p: Mapping[str, Any]) -> Retargetable:
-    """:func:`make_reference` plus the goal box ``workspace_min``/``workspace_max`` [m] and
-    ``transition_time`` [s] of new goals."""
+    """
+    :func:`make_reference` plus the goal box ``workspace_min``/``workspace_max`` [m] and
+    ``transition_time`` [s] of new goals.
+    """
     S = Section('reference')
     return Retargetable(make_reference(p), S.vector(p, 'workspace_min', 3, broadcast=False),
                         S.vector(p, 'workspace_max', 3, broadcast=False),
@@ -129,8 +131,10 @@ def make_retargetable(p: Mapping[str, Any]) -> Retargetable:
 
 
 def make_reference(p: Mapping[str, Any]):
-    """Reference from the ``reference`` section: ``type: paper`` (29) or ``type: point`` with
-    ``point`` (defaults and ranges: :mod:`robot_vib_ctrl.core.schema`)."""
+    """
+    Reference from the ``reference`` section: ``type: paper`` (29) or ``type: point`` with
+    ``point`` (defaults and ranges: :mod:`robot_vib_ctrl.core.schema`).
+    """
     S = Section('reference')
     S.check(p)
     if S.get(p, 'type') == 'paper':

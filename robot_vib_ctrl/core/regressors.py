@@ -17,8 +17,14 @@ import numpy as np
 from numpy.typing import NDArray
 import scipy.linalg
 
-from .kernels import (basis_times, excitation_G, excitation_Q, kinematic_terms, paper_basis,
-                      unit_jacobians)
+from .kernels import (
+    basis_times,
+    excitation_G,
+    excitation_Q,
+    kinematic_terms,
+    paper_basis,
+    unit_jacobians,
+)
 from .robot import Robot, RobotDescription
 
 FloatArray = NDArray[np.float64]

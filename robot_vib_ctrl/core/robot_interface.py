@@ -171,8 +171,10 @@ class RobotInterface:
         return True
 
     def watchdog(self, now: float, detail: str, since: float | None = None) -> bool:
-        """Trip if the watchdog expired at ``now`` (no valid command for ``watchdog_timeout``
-        since the last one, or since ``since``); the reason is ``detail`` with its cause."""
+        """
+        Trip if the watchdog expired at ``now`` (no valid command for ``watchdog_timeout``
+        since the last one, or since ``since``); the reason is ``detail`` with its cause.
+        """
         if not self.supervisor.watchdog_expired(now, since):
             return False
         return self.trip(self.supervisor.watchdog_reason(detail))
@@ -182,8 +184,10 @@ class RobotInterface:
         return self.supervisor.set_watchdog_timeout(value)
 
     def reset(self, now: float) -> tuple[bool, str]:
-        """Leave FAULT (refused while something bad persists); the brakes keep holding until
-        the first command after it is held."""
+        """
+        Leave FAULT (refused while something bad persists); the brakes keep holding until
+        the first command after it is held.
+        """
         ok, message = self.supervisor.reset(now, self.sim.y[self.n:2 * self.n])
         if ok:
             self._drop_commands()
@@ -191,9 +195,11 @@ class RobotInterface:
 
     # ---------------------------------------------------------------- realtime stats
     def record_tick(self, wall: float) -> None:
-        """Realtime: the state of this tick went out at wall time ``wall``: record whether a
+        """
+        Realtime: the state of this tick went out at wall time ``wall``: record whether a
         fresh command came since the previous tick and the held command's age (measured
-        from the first valid command on, while RUNNING)."""
+        from the first valid command on, while RUNNING).
+        """
         if self.supervisor.last_valid is not None and self.running:
             self.tick_stats.record(wall, self.t, self.fresh > 0,
                                    wall - self.supervisor.last_valid)

@@ -13,13 +13,14 @@ import yaml
 from .. import __version__
 from .schema import check_scenario, set_dotted
 
-
 SECTIONS = ('sim_robot', 'controller', 'reference', 'run')
 
 
 def package_config_dir() -> Path:
-    """The shipped scenarios: package data ``robot_vib_ctrl/config`` (editable or not, pip or
-    colcon; ``config/`` of the source tree links to it)."""
+    """
+    The shipped scenarios: package data ``robot_vib_ctrl/config`` (editable or not, pip or
+    colcon; ``config/`` of the source tree links to it).
+    """
     path = Path(str(resources.files('robot_vib_ctrl') / 'config'))
     if not (path / 'paper.yaml').is_file():
         raise FileNotFoundError(f'the robot_vib_ctrl package has no config/ ({path}): a broken '

@@ -133,13 +133,13 @@ SIM_ROBOT = {
                           **POS),
     'limits.acceleration': _f(2000.0, 'command acceleration limit per joint', 'rad/s^2',
                               **POS),
-    'limits.policy': Param('str', 'shape', "shape: scale the command down (UR-like); strict: "
+    'limits.policy': Param('str', 'shape', 'shape: scale the command down (UR-like); strict: '
                            'reject it and stop (Franka-like)', choices=('shape', 'strict')),
     'effort_sensor.type': Param('str', 'model', "/joint_states effort: 'model' (the chain "
                                 "below) or 'none' (empty)", choices=('model', 'none')),
     'effort_sensor.cutoff': _f(100.0, 'first-order low-pass of the torque estimate (0: off)',
                                'Hz', **NONNEG),
-    'effort_sensor.bias_std': _f(0.1, "per-joint offset, drawn once per robot", 'N m',
+    'effort_sensor.bias_std': _f(0.1, 'per-joint offset, drawn once per robot', 'N m',
                                  **NONNEG),
     'effort_sensor.noise_std': _f(0.05, 'white noise per sample', 'N m', **NONNEG),
     'effort_sensor.resolution': _f(0.01, 'quantisation step (0: off)', 'N m', **NONNEG),
@@ -330,7 +330,7 @@ def _type_error(name: str, spec: Param, value) -> str | None:
         return None
     what = {'float': 'a number', 'int': 'an integer', 'bool': 'true or false',
             'str': 'a string', 'strs': 'a list of names', 'floats': 'a number or a list of '
-            'numbers', 'str|floats': "a string or numbers"}[t]
+            'numbers', 'str|floats': 'a string or numbers'}[t]
     return f'parameter {name} must be {what}, got {value!r}'
 
 
@@ -412,8 +412,10 @@ class Section:
         return spec.by_type.get(p.get('type'), spec.default)
 
     def get(self, p: Mapping[str, Any], key: str, default=None):
-        """The given value, checked, else the schema's default (``default`` where the schema
-        derives it: None there); a missing required parameter is a ValueError."""
+        """
+        The given value, checked, else the schema's default (``default`` where the schema
+        derives it: None there); a missing required parameter is a ValueError.
+        """
         spec = self.spec(key)
         value = p.get(key)
         if value is None:

@@ -33,14 +33,16 @@ from typing import Any, Mapping
 import numpy as np
 from numpy.typing import NDArray
 
-from .schema import SIM_ROBOT, Section
+from .schema import Section, SIM_ROBOT
 
 FloatArray = NDArray[np.float64]
 
 
 class RobotMode(StrEnum):
-    """State of the command interface (the string is what ``/sim_robot/robot_mode`` starts
-    with)."""
+    """
+    State of the command interface (the string is what ``/sim_robot/robot_mode`` starts
+    with).
+    """
 
     RUNNING = 'RUNNING'
     DECELERATING = 'DECELERATING'
@@ -110,8 +112,10 @@ def check_command(u: FloatArray, n: int) -> tuple[Rejection, str] | None:
 
 
 def shape(u: FloatArray, prev: FloatArray, limits: Limits, period: float) -> FloatArray:
-    """UR-like: scale ``u`` to the velocity limit, then its change from ``prev`` to the
-    acceleration limit over one period (each a scaling of the whole vector)."""
+    """
+    UR-like: scale ``u`` to the velocity limit, then its change from ``prev`` to the
+    acceleration limit over one period (each a scaling of the whole vector).
+    """
     peak = np.max(np.abs(u)) if u.size else 0.0
     if peak > limits.velocity:
         u = u * (limits.velocity / peak)
@@ -144,8 +148,10 @@ def decelerate(u: FloatArray, decel_limit: float, period: float) -> FloatArray:
 
 
 def rejection_summary(counts: Mapping[str, int]) -> str:
-    """``'212 rejected commands (non-finite)'``, ``'3 rejected commands (2 non-finite, 1 wrong
-    length)'``; '' for none."""
+    """
+    ``'212 rejected commands (non-finite)'``, ``'3 rejected commands (2 non-finite, 1 wrong
+    length)'``; '' for none.
+    """
     total = sum(counts.values())
     if not total:
         return ''
@@ -218,8 +224,10 @@ class Supervisor:
         return None
 
     def set_watchdog_timeout(self, value: float) -> str:
-        """Change the watchdog at runtime; returns a log line, raises ValueError if refused:
-        below :func:`watchdog_minimum` (or 0, off) while RUNNING."""
+        """
+        Change the watchdog at runtime; returns a log line, raises ValueError if refused:
+        below :func:`watchdog_minimum` (or 0, off) while RUNNING.
+        """
         value = float(value)
         if not np.isfinite(value) or value < 0:
             raise ValueError(f'watchdog_timeout must be >= 0, got {value!r}')
@@ -233,8 +241,10 @@ class Supervisor:
         return f'watchdog_timeout {old:g} s -> {value:g} s ({self.mode})'
 
     def watchdog_expired(self, now: float, since: float | None = None) -> bool:
-        """True if the watchdog is armed and nothing valid came for ``watchdog_timeout``
-        (measured from ``since``, default the last valid command)."""
+        """
+        True if the watchdog is armed and nothing valid came for ``watchdog_timeout``
+        (measured from ``since``, default the last valid command).
+        """
         if (self.watchdog_timeout <= 0 or self.last_valid is None
                 or self.state is not RobotMode.RUNNING):
             return False
@@ -242,8 +252,10 @@ class Supervisor:
         return now - ref > self.watchdog_timeout
 
     def watchdog_reason(self, detail: str) -> str:
-        """The reason of a watchdog stop, with the malformed commands that came instead:
-        ``watchdog after 212 rejected commands (non-finite): <detail>``."""
+        """
+        The reason of a watchdog stop, with the malformed commands that came instead:
+        ``watchdog after 212 rejected commands (non-finite): <detail>``.
+        """
         cause = rejection_summary(self._since_valid)
         return f'watchdog after {cause}: {detail}' if cause else f'watchdog: {detail}'
 

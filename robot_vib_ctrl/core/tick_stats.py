@@ -92,9 +92,11 @@ class TickStats:
         return len(self._t)
 
     def record(self, wall: float, t: float, fresh: bool, age: float) -> None:
-        """One measured tick: at wall time ``wall`` [s] the robot published the state of
+        """
+        One measured tick: at wall time ``wall`` [s] the robot published the state of
         simulation time ``t`` [s]; ``fresh``: a command came since the previous tick;
-        ``age``: wall time since the held command was received [s]."""
+        ``age``: wall time since the held command was received [s].
+        """
         self._interval.append(np.nan if self._last_wall is None else wall - self._last_wall)
         self._last_wall = wall
         self._t.append(t)
@@ -102,8 +104,10 @@ class TickStats:
         self._age.append(age)
 
     def batch(self, final: bool = False) -> list[tuple[str, FloatArray]] | None:
-        """The ticks not handed out yet as labelled segments (:data:`LABELS`), once
-        ``batch_size`` of them are there (or any with ``final``); else None."""
+        """
+        The ticks not handed out yet as labelled segments (:data:`LABELS`), once
+        ``batch_size`` of them are there (or any with ``final``); else None.
+        """
         i, j = self._sent, len(self._t)
         if j == i or (j - i < self.batch_size and not final):
             return None

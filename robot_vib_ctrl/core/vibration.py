@@ -43,9 +43,11 @@ class VibrationParams:
 
     @classmethod
     def from_mapping(cls, p: Mapping[str, Any]) -> 'VibrationParams':
-        """Build from ``b``, ``power``, ``t_c``, ``enabled`` (the ``sim_robot.vibration``
+        """
+        Build from ``b``, ``power``, ``t_c``, ``enabled`` (the ``sim_robot.vibration``
         section, defaults and ranges of :mod:`robot_vib_ctrl.core.schema`); ValueError names a
-        bad parameter."""
+        bad parameter.
+        """
         S = Section('sim_robot', 'vibration.')
         S.check(p)
         return cls(S.vector(p, 'b', 3, broadcast=False), S.vector(p, 'power', 3, broadcast=False),

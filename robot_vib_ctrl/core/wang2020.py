@@ -56,8 +56,8 @@ from numpy.typing import NDArray
 import pinocchio as pin
 
 from .adaptive import Evaluation, limit_command, pinv
-from .schema import Section
 from .robot import Robot, RobotDescription
+from .schema import Section
 
 FloatArray = NDArray[np.float64]
 
@@ -166,8 +166,10 @@ class WangParams:
 
     @classmethod
     def from_mapping(cls, p: Mapping[str, Any], n: int, n_a: int) -> 'WangParams':
-        """Validate and build from the ``controller`` section (``n_a``: size of a_hat_d;
-        defaults and ranges: :mod:`robot_vib_ctrl.core.schema`); errors name the parameter."""
+        """
+        Validate and build from the ``controller`` section (``n_a``: size of a_hat_d;
+        defaults and ranges: :mod:`robot_vib_ctrl.core.schema`); errors name the parameter.
+        """
         S = Section('controller')
         w_min, w_max = S.scalar(p, 'w_hat_I_min'), S.scalar(p, 'w_hat_I_max')
         if w_max < w_min:

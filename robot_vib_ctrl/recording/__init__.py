@@ -8,8 +8,15 @@ Foxglove and ``rosbags``. No ROS installation is needed: write with
 """
 
 from .encoders import (
-    FLOAT64_MULTI_ARRAY, Float64ArrayEncoder, JOINT_STATE, JointStateEncoder, POINT_STAMPED,
-    PointStampedEncoder, VECTOR3_STAMPED, Vector3StampedEncoder)
+    FLOAT64_MULTI_ARRAY,
+    Float64ArrayEncoder,
+    JOINT_STATE,
+    JointStateEncoder,
+    POINT_STAMPED,
+    PointStampedEncoder,
+    VECTOR3_STAMPED,
+    Vector3StampedEncoder,
+)
 from .reader import find_mcap, read_run, Run, RunFileError, TopicData
 from .recover import recover, RecoverReport
 from .writer import check_run_dir, DEFAULT_CHUNK_SIZE, message_definition, RunWriter

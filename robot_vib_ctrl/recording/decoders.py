@@ -14,11 +14,20 @@ import struct
 
 import numpy as np
 
-from .encoders import (
-    float64_array_layout, FLOAT64_MULTI_ARRAY, Float64ArrayEncoder, JOINT_STATE,
-    JOINT_STATE_FIELDS, joint_state_layout, JointStateEncoder, POINT_STAMPED,
-    PointStampedEncoder, VECTOR3_STAMPED, xyz_stamped_layout)
 from ..stamps import NS_PER_S
+from .encoders import (
+    float64_array_layout,
+    FLOAT64_MULTI_ARRAY,
+    Float64ArrayEncoder,
+    JOINT_STATE,
+    JOINT_STATE_FIELDS,
+    joint_state_layout,
+    JointStateEncoder,
+    POINT_STAMPED,
+    PointStampedEncoder,
+    VECTOR3_STAMPED,
+    xyz_stamped_layout,
+)
 
 _U32 = struct.Struct('<I')
 

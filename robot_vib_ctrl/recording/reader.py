@@ -18,7 +18,6 @@ import numpy as np
 from .decoders import decode_fixed, has_fast_decoder
 from .encoders import NS_PER_S
 
-
 _NO_SUMMARY = ('no MCAP summary/index (the file is truncated or its writer did not close it; '
                '`robot_vib_ctrl recover RUN --out NEW` salvages its complete chunks)')
 

@@ -33,7 +33,8 @@ class RecoverReport:
 
 
 def _readable(records):
-    """The records up to the first one that cannot be read; then ``(None, reason)``.
+    """
+    The records up to the first one that cannot be read; then ``(None, reason)``.
 
     A truncated or corrupt file makes the mcap reader raise whatever its parser meets
     (``EndOfFile``, ``struct.error``, a CRC or decompression error...): each ends the readable

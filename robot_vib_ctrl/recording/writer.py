@@ -20,7 +20,11 @@ from rosbags.typesys.base import TypesysError
 import yaml
 
 from .encoders import (
-    Float64ArrayEncoder, JointStateEncoder, PointStampedEncoder, Vector3StampedEncoder)
+    Float64ArrayEncoder,
+    JointStateEncoder,
+    PointStampedEncoder,
+    Vector3StampedEncoder,
+)
 
 ROSBAG2_METADATA_VERSION = 9
 

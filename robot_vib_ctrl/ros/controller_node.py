@@ -38,8 +38,16 @@ from .. import topics as T
 from ..stamps import ns_to_seconds
 from . import conversions as cv
 from .parameters import SectionParameters
-from .runtime import (COMMAND_QOS, LOCKSTEP_SUB_QOS, NodeError, PackageNode,
-                      POLL_PERIOD, REALTIME_SUB_QOS, descriptor, run)
+from .runtime import (
+    COMMAND_QOS,
+    descriptor,
+    LOCKSTEP_SUB_QOS,
+    NodeError,
+    PackageNode,
+    POLL_PERIOD,
+    REALTIME_SUB_QOS,
+    run,
+)
 
 #: lockstep: incomplete ticks kept at most (only one is ever in flight)
 MAX_PENDING = 100
@@ -61,7 +69,7 @@ class ControllerNode(PackageNode):
         self.mode = self.declare_mode()
         self.reference = self.declare_parameter('reference', 'topics', descriptor(
             "'topics': x_des, xd_des from /x_des, /xd_des (the reference node); 'internal': "
-            'evaluate the scenario\'s reference at the joint-state stamp', read_only=True,
+            "evaluate the scenario's reference at the joint-state stamp", read_only=True,
             constraints="'topics' or 'internal'")).value
         if self.reference not in ('topics', 'internal'):
             raise NodeError("parameter reference must be 'topics' or 'internal', got "
@@ -81,13 +89,13 @@ class ControllerNode(PackageNode):
             'them by name', read_only=True))
         self.period = self.declare_parameter('control_period', 1.0 / settings['control_rate'],
                                              descriptor(
-            'sampling period of the adaptive laws [s] (the robot\'s command period)',
+            "sampling period of the adaptive laws [s] (the robot's command period)",
             read_only=True, float_range=(1e-5, 1.0))).value
         self.state_timeout = self.declare_parameter('state_timeout', 0.1, descriptor(
             'realtime: command zero velocity once the newest /joint_states is older than '
             'this [s] (wall time; 0: off)', read_only=True, float_range=(0.0, 60.0))).value
         self.stats_file = self.declare_parameter('stats_file', '', descriptor(
-            'write the step and rejection counters as JSON here at exit (\'\': no)',
+            "write the step and rejection counters as JSON here at exit ('': no)",
             read_only=True)).value
         self._warm_up()
         self._labels = self._ctrl.labels()
@@ -121,8 +129,10 @@ class ControllerNode(PackageNode):
                                f'reference from {self.reference}')
 
     def _on_gains(self, section: dict) -> None:
-        """A runtime change of writable gains: a new controller from the changed section,
-        same estimate vector (raises ValueError to refuse the change)."""
+        """
+        A runtime change of writable gains: a new controller from the changed section,
+        same estimate vector (raises ValueError to refuse the change).
+        """
         from ..core.closed_loop import make_controller
         ctrl = make_controller(section)
         if ctrl.labels() != self._ctrl.labels() or tuple(ctrl.joints) != self.joints:
@@ -130,8 +140,10 @@ class ControllerNode(PackageNode):
         self._ctrl = ctrl
 
     def _warm_up(self) -> None:
-        """One throw-away step (results discarded; ``step`` is functional), so that the
-        compiled kernels are loaded before the first real joint state arrives."""
+        """
+        One throw-away step (results discarded; ``step`` is functional), so that the
+        compiled kernels are loaded before the first real joint state arrives.
+        """
         n = len(self.joints)
         x = np.array([0.2, 0.2, 0.4])
         with np.errstate(all='ignore'):

@@ -101,10 +101,12 @@ def write_params(path: Path, scenario: str, overrides: list[str], duration: floa
                  ground_truth: bool = False, adaptive_state: bool | None = None,
                  reference: str = 'topics', node_params: dict | None = None,
                  priority: int = 0, sim_stats: Path | None = None) -> Path:
-    """The parameter file of all nodes (``node: ros__parameters:`` blocks); ``priority`` is
+    """
+    The parameter file of all nodes (``node: ros__parameters:`` blocks); ``priority`` is
     the ``realtime_priority`` of the loop's nodes (not the recorder's); ``node_params``
     adds ``{node: {parameter: value}}``; ``adaptive_state`` (record the controller's
-    estimates) defaults to whether the scenario's controller has any."""
+    estimates) defaults to whether the scenario's controller has any.
+    """
     if adaptive_state is None:
         from ..core.closed_loop import make_controller
         from ..core.scenario import load_scenario
@@ -156,8 +158,10 @@ def scenario_duration(scenario: str, overrides) -> float:
 
 
 def checked_scenario(scenario: str, overrides, duration: float) -> dict:
-    """The loaded scenario, or ValueError if ROS cannot run it as asked (a continuous-mode
-    scenario, a duration that is not > 0): before any process starts."""
+    """
+    The loaded scenario, or ValueError if ROS cannot run it as asked (a continuous-mode
+    scenario, a duration that is not > 0): before any process starts.
+    """
     from ..core.closed_loop import run_settings
     from ..core.scenario import load_scenario
     loaded = load_scenario(scenario, list(overrides or []))
@@ -184,8 +188,10 @@ def _sim_progress(log: Path) -> float | None:
 
 
 def _stop(procs: dict, names, timeout: float, stopped: list) -> list:
-    """SIGINT the named running children (appended to ``stopped``), SIGKILL those still alive
-    after ``timeout``; returns the names that needed SIGKILL."""
+    """
+    SIGINT the named running children (appended to ``stopped``), SIGKILL those still alive
+    after ``timeout``; returns the names that needed SIGKILL.
+    """
     alive = [n for n in names if procs[n].poll() is None]
     stopped += alive
     for n in alive:
@@ -320,8 +326,10 @@ def exit_text(code: int | None) -> str:
 
 
 def failure_report(res: LaunchResult) -> str:
-    """What went wrong in a launch, for a person: the node(s) that died or failed with their
-    exit status and last log lines, the robot's mode and faults, and the run file."""
+    """
+    What went wrong in a launch, for a person: the node(s) that died or failed with their
+    exit status and last log lines, the robot's mode and faults, and the run file.
+    """
     lines = ['', 'the run did not complete:']
     if res.timed_out:
         lines.append(f'  timed out after {res.wall_time:.1f} s of wall time')

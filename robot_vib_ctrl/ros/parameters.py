@@ -18,9 +18,8 @@ from rcl_interfaces.msg import ParameterType, SetParametersResult
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.parameter import Parameter
 
-from ..core.schema import (
-    REQUIRED, TABLES, Param, check_section, check_value, flatten, unflatten)
-from .runtime import NodeError, descriptor, given_overrides
+from ..core.schema import check_section, check_value, flatten, Param, REQUIRED, TABLES, unflatten
+from .runtime import descriptor, given_overrides, NodeError
 
 _TYPES = {'float': ParameterType.PARAMETER_DOUBLE, 'int': ParameterType.PARAMETER_INTEGER,
           'bool': ParameterType.PARAMETER_BOOL, 'str': ParameterType.PARAMETER_STRING,
@@ -35,8 +34,10 @@ _ROS_TYPE = {'float': 'double', 'int': 'integer', 'bool': 'bool', 'str': 'string
 
 
 def _ros_range(spec: Param) -> tuple[float, float] | None:
-    """The descriptor range of a number: inclusive in ROS, so a strict bound moves to the
-    next representable number (``> 0`` refuses 0 in ``ros2 param set`` too)."""
+    """
+    The descriptor range of a number: inclusive in ROS, so a strict bound moves to the
+    next representable number (``> 0`` refuses 0 in ``ros2 param set`` too).
+    """
     if spec.low is None and spec.high is None:
         return None
     import math
@@ -73,8 +74,10 @@ def schema_descriptor(section: str, key: str, spec: Param):
 
 
 def _refusal(node, where: str, key: str, spec: Param, exc: Exception) -> str:
-    """The one line for a ROS override the declaration refused: the schema's own message
-    (range, choices) where it has one, else the type ROS expected."""
+    """
+    The one line for a ROS override the declaration refused: the schema's own message
+    (range, choices) where it has one, else the type ROS expected.
+    """
     given = given_overrides(node).get(key)
     try:
         check_value(f'{where}.{key}', spec, given)

@@ -29,15 +29,14 @@ import time
 
 from rcl_interfaces.msg import ParameterType
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float64MultiArray
 
 from .. import topics as T
 from ..stamps import NS_PER_S, seconds_to_ns
 from . import conversions as cv
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-from .runtime import NodeError, PackageNode, POLL_PERIOD, STATUS_SUB_QOS, descriptor, run
+from .runtime import descriptor, NodeError, PackageNode, POLL_PERIOD, run, STATUS_SUB_QOS
 
 DEFAULT_TOPICS = [T.JOINT_STATES, T.EE_POSITION, T.X_DES, T.XD_DES, T.COMMANDS,
                   T.ADAPTIVE_STATE, T.TICK_STATS, T.ROBOT_MODE]
@@ -77,8 +76,10 @@ def cdr_stamp_ns(data: bytes) -> int:
 
 
 def tick_stats_time_ns(data: bytes) -> int:
-    """Log time [ns] of a serialized ``/sim_robot/tick_stats`` batch: the simulation time of
-    its last tick (the last value of segment ``t``).  ValueError if it has no such value."""
+    """
+    Log time [ns] of a serialized ``/sim_robot/tick_stats`` batch: the simulation time of
+    its last tick (the last value of segment ``t``).  ValueError if it has no such value.
+    """
     try:
         msg = deserialize_message(data, Float64MultiArray)   # ~1 per 100 ticks: cheap
     except RuntimeError as exc:
@@ -147,8 +148,8 @@ class RecorderNode(PackageNode):
         self._subs = {}
         self._js_stamps: list[int] = []
         self.lost_ticks = 0                      # joint states missing between the stamps
-        self._count = {t: 0 for t in topics}
-        self._last_stamp = {t: -1 for t in topics}
+        self._count = dict.fromkeys(topics, 0)
+        self._last_stamp = dict.fromkeys(topics, -1)
         self._queued = {t: [] for t in topics
                         if self._types[t] not in STAMPED and t not in OPTIONAL}
         self._wall = [None, None]                # receipt of the first and last joint state
@@ -215,8 +216,10 @@ class RecorderNode(PackageNode):
             self._check_done()
 
     def _check_gap(self, ns: int) -> None:
-        """Ticks are k T: a jump of the joint-state stamp by more than one period (the first
-        spacing) means joint states were lost on the way (a starved recorder)."""
+        """
+        Ticks are k T: a jump of the joint-state stamp by more than one period (the first
+        spacing) means joint states were lost on the way (a starved recorder).
+        """
         stamps = self._js_stamps
         if len(stamps) < 2:
             return
@@ -264,8 +267,10 @@ class RecorderNode(PackageNode):
         self.finish(0)
 
     def _run_metadata(self) -> dict:
-        """The run's configuration as offline run files hold it (parameters ``scenario``,
-        ``overrides``; none recorded when ``scenario`` is empty)."""
+        """
+        The run's configuration as offline run files hold it (parameters ``scenario``,
+        ``overrides``; none recorded when ``scenario`` is empty).
+        """
         name = self.declare_parameter('scenario', '', descriptor(
             'scenario the run was started with, stored in the run file (empty: none)',
             read_only=True)).value

@@ -30,8 +30,15 @@ from .. import topics as T
 from ..stamps import ns_to_seconds, seconds_to_ns
 from . import conversions as cv
 from .parameters import SectionParameters
-from .runtime import (LOCKSTEP_SUB_QOS, NodeError, PackageNode, REALTIME_SUB_QOS,
-                      STATE_PUB_QOS, descriptor, run)
+from .runtime import (
+    descriptor,
+    LOCKSTEP_SUB_QOS,
+    NodeError,
+    PackageNode,
+    REALTIME_SUB_QOS,
+    run,
+    STATE_PUB_QOS,
+)
 
 CLICKED_POINT = '/clicked_point'
 #: throttle of the warnings about refused goals [s]

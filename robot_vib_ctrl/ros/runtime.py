@@ -16,11 +16,10 @@ import sys
 import threading
 from typing import Any, Callable
 
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 import rclpy
-from rcl_interfaces.msg import (
-    FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType)
-from rclpy.executors import ExternalShutdownException
 from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -66,7 +65,8 @@ class NodeError(RuntimeError):
 
 
 def given_overrides(node) -> dict[str, Any]:
-    """The node's ROS parameter overrides (``--params-file``, ``-p``), name -> value.
+    """
+    The node's ROS parameter overrides (``--params-file``, ``-p``), name -> value.
 
     rclpy has no public accessor for the overrides a node was started with; it keeps them in
     ``Node._parameter_overrides`` (name -> Parameter).  This is the one place that reads it.
@@ -75,8 +75,10 @@ def given_overrides(node) -> dict[str, Any]:
 
 
 def refuse_unknown_overrides(node, extra=()) -> None:
-    """NodeError naming the first ``-p``/``--params-file`` parameter the node does not have
-    (nor takes privately, ``extra``), with the nearest valid name: rclpy ignores them."""
+    """
+    NodeError naming the first ``-p``/``--params-file`` parameter the node does not have
+    (nor takes privately, ``extra``), with the nearest valid name: rclpy ignores them.
+    """
     known = set(node.get_parameters_by_prefix('')) | set(extra)
     for name in sorted(given_overrides(node)):
         if name not in known:
@@ -144,13 +146,17 @@ class PackageNode(Node):
         self.get_logger().info(f'all threads SCHED_FIFO, priority {prio}')
 
     def create_wall_timer(self, timer_period_sec, callback):
-        """A timer on the steady wall clock (rclcpp's name): start gates, watchdogs and
-        realtime ticks must not stand still with simulation time (``use_sim_time``)."""
+        """
+        A timer on the steady wall clock (rclcpp's name): start gates, watchdogs and
+        realtime ticks must not stand still with simulation time (``use_sim_time``).
+        """
         return self.create_timer(timer_period_sec, callback, clock=self._wall_clock)
 
     def on_exit(self) -> None:
-        """Called by :func:`run` once the executor has stopped, before the node is destroyed
-        (after a signal too): last words such as a zero command or a stats file."""
+        """
+        Called by :func:`run` once the executor has stopped, before the node is destroyed
+        (after a signal too): last words such as a zero command or a stats file.
+        """
 
     def finish(self, code: int = 0) -> None:
         """Ask :func:`run` to stop spinning and exit with ``code`` (callable from callbacks)."""
@@ -194,8 +200,10 @@ class PackageNode(Node):
 
 
 def make_executor(node: PackageNode):
-    """The executor a node spins on: :class:`~robot_vib_ctrl.ros.executor.LeanExecutor`
-    (``bench/node.py`` swaps it, for comparisons)."""
+    """
+    The executor a node spins on: :class:`~robot_vib_ctrl.ros.executor.LeanExecutor`
+    (``bench/node.py`` swaps it, for comparisons).
+    """
     from .executor import LeanExecutor
     return LeanExecutor(batch_period=getattr(node, 'batch_period', None))
 

@@ -25,13 +25,13 @@ import sys
 import threading
 import time
 
+from geometry_msgs.msg import PointStamped, Vector3Stamped
 import numpy as np
 from rcl_interfaces.msg import ParameterType, SetParametersResult
 from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from geometry_msgs.msg import PointStamped, Vector3Stamped
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 
@@ -45,8 +45,15 @@ from ..core.tick_stats import percentiles
 from ..stamps import seconds_to_ns
 from . import conversions as cv
 from .parameters import private_overrides
-from .runtime import (COMMAND_QOS, NodeError, PackageNode, POLL_PERIOD,
-                      STATE_PUB_QOS, descriptor, run)
+from .runtime import (
+    COMMAND_QOS,
+    descriptor,
+    NodeError,
+    PackageNode,
+    POLL_PERIOD,
+    run,
+    STATE_PUB_QOS,
+)
 
 #: at the end of a run, wait at most this long for subscribers to acknowledge the last ticks [s]
 ACK_TIMEOUT = 10.0
@@ -115,7 +122,7 @@ class SimRobotNode(PackageNode):
             'deceleration of a stop [rad/s^2] on the fastest joint (watchdog, strict limits)',
             read_only=True, float_range=(1e-3, 1e6))).value
         self.stats_file = self.declare_parameter('stats_file', '', descriptor(
-            'write timing statistics and rejection counters as JSON here at exit (\'\': no)',
+            "write timing statistics and rejection counters as JSON here at exit ('': no)",
             read_only=True)).value
         self.clock_gate = self.declare_parameter('wait_for_clock_subscriber', True, descriptor(
             'tick 0 also waits for a /clock subscriber (the reference node); false when the '
@@ -131,7 +138,7 @@ class SimRobotNode(PackageNode):
                 watchdog_timeout=watchdog, decel_limit=decel)
         except ControlPeriodError:
             raise NodeError(f'parameter control_period ({self.period} s) is not a multiple of '
-                            'the robot\'s internal integration step') from None
+                            "the robot's internal integration step") from None
         except ValueError as exc:
             raise NodeError(f'invalid scenario: {exc}') from None
         if watchdog == 0:
@@ -286,9 +293,11 @@ class SimRobotNode(PackageNode):
         self._modes.put(mode)                   # published by _mode_writer
 
     def _mode_writer(self) -> None:
-        """Publishes the robot mode off the control thread: a write to a rarely used topic
+        """
+        Publishes the robot mode off the control thread: a write to a rarely used topic
         can block in Fast DDS's shared-memory port health check (up to its 1 s timeout,
-        eProsima/Fast-DDS#6535), which must not hold up the ticks, least of all a stop."""
+        eProsima/Fast-DDS#6535), which must not hold up the ticks, least of all a stop.
+        """
         while True:
             mode = self._modes.get()
             if mode is None:
@@ -375,8 +384,10 @@ class SimRobotNode(PackageNode):
             self._start_freerun()                # stopped, and nobody answers the ticks
 
     def _start_freerun(self) -> None:
-        """Lockstep without a controller: the robot ticks on the wall clock (it must move:
-        the stop ramp, then the brakes) until a reset."""
+        """
+        Lockstep without a controller: the robot ticks on the wall clock (it must move:
+        the stop ramp, then the brakes) until a reset.
+        """
         self._awaiting = False
         self.get_logger().warn('no controller answers the ticks: the robot ticks on the wall '
                                'clock until /sim_robot/reset')
@@ -407,9 +418,11 @@ class SimRobotNode(PackageNode):
         self._integrate()                        # [t_k, t_k+1) with the command held now
 
     def _publish_tick_stats(self, final: bool = False) -> None:
-        """Realtime: the measured ticks not sent yet as one labelled message on TICK_STATS
+        """
+        Realtime: the measured ticks not sent yet as one labelled message on TICK_STATS
         (:class:`~robot_vib_ctrl.core.tick_stats.TickStats`).  Built only when someone
-        subscribes (as /clock); otherwise these ticks are skipped."""
+        subscribes (as /clock); otherwise these ticks are skipped.
+        """
         segments = self._robot.tick_stats.batch(final=final)
         if self._pub_tick_stats is None or segments is None:
             return

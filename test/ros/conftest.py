@@ -34,9 +34,11 @@ def ros_domain_id() -> int:
 
 @pytest.fixture
 def make_context(ros_domain_id):
-    """``make_context(args=None)``: an rclpy context of the test's own, on the test's domain
+    """
+    ``make_context(args=None)``: an rclpy context of the test's own, on the test's domain
     (``args``: command-line arguments such as ``['--ros-args', '--params-file', f]``); every
-    context is shut down at teardown."""
+    context is shut down at teardown.
+    """
     import rclpy
     from rclpy.signals import SignalHandlerOptions
     made = []
@@ -105,6 +107,7 @@ class Probe:
 
     def __init__(self, domain_id: int):
         import threading
+
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.signals import SignalHandlerOptions
@@ -125,8 +128,10 @@ class Probe:
             pass
 
     def wait_for(self, predicate, timeout: float, what: str, procs=()):
-        """Poll ``predicate()`` every 10 ms until true; fail after ``timeout`` s or when one
-        of ``procs`` has exited."""
+        """
+        Poll ``predicate()`` every 10 ms until true; fail after ``timeout`` s or when one
+        of ``procs`` has exited.
+        """
         import time
         deadline = time.monotonic() + timeout
         while not predicate():

@@ -16,10 +16,10 @@ import re
 import signal
 import time
 
+from geometry_msgs.msg import PointStamped
 import numpy as np
 import pytest
 from sensor_msgs.msg import JointState
-from geometry_msgs.msg import PointStamped
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 
@@ -46,8 +46,10 @@ _STOP_AT = re.compile(r'\[([0-9.]+)\] \[sim_robot\]: robot mode DECELERATING: wa
 
 
 class Watch:
-    """What the probe sees of the robot: modes (with wall time), joint states, and (with
-    ``robot``) the tracking error from the joint positions; commands with ``commands``."""
+    """
+    What the probe sees of the robot: modes (with wall time), joint states, and (with
+    ``robot``) the tracking error from the joint positions; commands with ``commands``.
+    """
 
     def __init__(self, probe, robot=False, commands=False):
         self.modes, self.js, self.errors, self.commands = [], [], [], []
@@ -332,10 +334,13 @@ def test_one_controller_tracks_three_hidden_loops_in_lockstep(launch_run, tmp_pa
 
 def test_lockstep_watchdog_stops_on_the_wall_clock_and_reset_waits_for_a_command(
         node_process, probe, tmp_path):
-    """Lockstep (the physics of the next period is integrated ahead while the controller
+    """
+    Lockstep (the physics of the next period is integrated ahead while the controller
     computes, docs/interfaces.md): a killed controller still gives a gap-free tick sequence
-    through the stop, FAULT, and after reset the robot waits for a command again."""
+    through the stop, FAULT, and after reset the robot waits for a command again.
+    """
     from rclpy.serialization import deserialize_message
+
     from robot_vib_ctrl.ros.recorder_node import cdr_stamp_ns
     from robot_vib_ctrl.ros.runtime import LOCKSTEP_SUB_QOS
     stamps, modes = [], []             # raw joint states: the probe keeps up with 1 kHz

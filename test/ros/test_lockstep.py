@@ -14,10 +14,10 @@ import time
 from mcap.reader import make_reader
 import numpy as np
 import pytest
+from rosbags.rosbag2 import Reader as Rosbag2Reader
 
 from robot_vib_ctrl import topics as T
 from robot_vib_ctrl.recording import find_mcap, read_run
-from rosbags.rosbag2 import Reader as Rosbag2Reader
 
 DURATION = 2.0
 TICKS = 2001
@@ -124,7 +124,7 @@ def test_a_failing_node_stops_the_launch_with_a_clear_message(launch_run, tmp_pa
     # stopped by SIGINT: 0, or -SIGINT if the signal came while Python was still importing
     assert all(res.returncodes[n] in (0, -signal.SIGINT) for n in ('reference', 'controller'))
     log = res.log('sim_robot')
-    assert 'not a multiple of the robot\'s internal integration step' in log
+    assert "not a multiple of the robot's internal integration step" in log
     assert '0.0005' not in log and 'physics' not in log and 'Traceback' not in log
 
 
@@ -156,7 +156,9 @@ def test_sim_robot_waits_for_peers_and_stops_cleanly_on_sigint(node_process, tmp
 def test_the_ros_command_shows_progress_and_prints_the_metrics_of_its_recording(tmp_path):
     """The README's main job, shortened: ``robot_vib_ctrl ros`` as a user runs it."""
     import sys
+
     from conftest import next_domain_id
+
     from robot_vib_ctrl.ros.launcher import node_env
     domain = next_domain_id()
     out = subprocess.run(

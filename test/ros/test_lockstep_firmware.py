@@ -8,9 +8,9 @@ the arm, an operator's reset and tracking again.  Both paths drive one core obje
 from dataclasses import replace
 import queue
 
+from geometry_msgs.msg import PointStamped
 import numpy as np
 import pytest
-from geometry_msgs.msg import PointStamped
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
@@ -45,8 +45,10 @@ def test_lockstep_with_acting_shape_limits_equals_offline(launch_run, tmp_path):
 
 
 class Spiked(AdaptiveNNController):
-    """The paper's controller, except that at ticks SPIKE it asks 2 rad/s of joint 2 (a
-    faulty command the strict limits must stop).  Counts its steps: one per tick."""
+    """
+    The paper's controller, except that at ticks SPIKE it asks 2 rad/s of joint 2 (a
+    faulty command the strict limits must stop).  Counts its steps: one per tick.
+    """
 
     name = 'spiked'
     SPIKE = range(600, 605)
@@ -67,11 +69,13 @@ class Spiked(AdaptiveNNController):
 
 def test_lockstep_stop_brakes_reset_and_tracking_again_equal_offline(node_process, probe,
                                                                      monkeypatch):
-    """The test process is the controller (the core's, in lockstep): a faulty command at
+    """
+    The test process is the controller (the core's, in lockstep): a faulty command at
     t = 0.6 s breaks the strict velocity limit, the robot ramps down and brakes; the
     controller keeps answering every tick (rejected: not running); at t = 1.2 s the operator
     resets before answering that tick; the arm tracks again.  The robot over DDS and the
-    offline run (``simulate(resets=[1.2])``) agree to 1e-9."""
+    offline run (``simulate(resets=[1.2])``) agree to 1e-9.
+    """
     monkeypatch.setitem(closed_loop.CONTROLLERS, 'spiked', Spiked)
     types = schema.CONTROLLER['type']
     monkeypatch.setitem(schema.CONTROLLER, 'type', replace(types, choices=(*types.choices,

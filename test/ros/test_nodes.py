@@ -114,6 +114,7 @@ def test_conversions_round_trip():
 
 def test_recorder_reads_stamps_from_raw_cdr():
     from rclpy.serialization import serialize_message
+
     from robot_vib_ctrl.ros.recorder_node import cdr_stamp_ns
     ns = 3 * 10**9 + 7
     for msg in (cv.point_msg(ns, np.zeros(3), 'base_link'),
@@ -123,6 +124,7 @@ def test_recorder_reads_stamps_from_raw_cdr():
 
 def test_controller_never_publishes_a_non_finite_command(context):
     from types import SimpleNamespace
+
     from robot_vib_ctrl.ros.controller_node import ControllerNode
     node = ControllerNode(context=context, parameter_overrides=[
         Parameter('mode', value='realtime'), Parameter('reference', value='internal')])
@@ -216,6 +218,7 @@ def test_a_wrongly_typed_params_file_value_is_a_clear_error(make_context, tmp_pa
 
 def test_reference_runs_ahead_in_lockstep_and_takes_clicked_goals(context):
     from types import SimpleNamespace
+
     from robot_vib_ctrl.ros.reference_node import LOOKAHEAD, ReferenceNode
     ahead = ReferenceNode(context=context)                  # the default: LOOKAHEAD periods
     stamps = []
@@ -258,6 +261,7 @@ def test_reference_runs_ahead_in_lockstep_and_takes_clicked_goals(context):
 
 def test_recorder_counts_joint_states_lost_before_it(context, tmp_path):
     from rclpy.serialization import serialize_message
+
     from robot_vib_ctrl import topics as T
     from robot_vib_ctrl.recording import read_run
     from robot_vib_ctrl.ros.recorder_node import RecorderNode
@@ -277,6 +281,7 @@ def test_recorder_counts_joint_states_lost_before_it(context, tmp_path):
 
 def test_reference_follows_a_clock_that_goes_back(context):
     from types import SimpleNamespace
+
     from robot_vib_ctrl.ros.reference_node import ReferenceNode
     node = ReferenceNode(context=context, parameter_overrides=[Parameter('lookahead', value=1),
                                                                Parameter('read_period', value=0.0)])
@@ -307,7 +312,7 @@ def test_reference_follows_a_clock_that_goes_back(context):
 ])
 def test_a_node_refuses_an_unknown_or_bad_parameter_with_one_line(node_process, tmp_path, node,
                                                                     args, message):
-    """rclpy ignores -p/--params-file names a node does not declare: the nodes do not."""
+    """Rclpy ignores -p/--params-file names a node does not declare: the nodes do not."""
     p = node_process(node, *args)
     assert p.wait(timeout=60) == 1
     log = (tmp_path / f'{node}.log').read_text()

@@ -20,12 +20,12 @@ import subprocess
 import sys
 import time
 
+from geometry_msgs.msg import PointStamped
 from mcap.reader import make_reader
 import numpy as np
 import pytest
 from rosbags.rosbag2 import Reader as Rosbag2Reader
 from sensor_msgs.msg import JointState
-from geometry_msgs.msg import PointStamped
 import yaml
 
 from robot_vib_ctrl import topics as T
@@ -41,7 +41,7 @@ MS = 1_000_000
 
 
 def _payloads(run_dir):
-    """topic -> [(log time, CDR bytes)] in file order."""
+    """Topic -> [(log time, CDR bytes)] in file order."""
     out = {}
     with open(find_mcap(run_dir), 'rb') as f:
         for _, channel, message in make_reader(f).iter_messages(log_time_order=False):
@@ -61,8 +61,10 @@ def _rosbags_counts(run_dir):
 
 
 def _check_complete_run(run_dir):
-    """A closed run: indexed, metadata.yaml, counts equal everywhere, ticks from 0 without a
-    gap, unstamped messages at the stamps of their joint states.  Returns read_run's counts."""
+    """
+    A closed run: indexed, metadata.yaml, counts equal everywhere, ticks from 0 without a
+    gap, unstamped messages at the stamps of their joint states.  Returns read_run's counts.
+    """
     meta = yaml.safe_load((run_dir / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     listed = {t['topic_metadata']['name']: t['message_count']
               for t in meta['topics_with_message_count']}
