@@ -122,8 +122,9 @@ def add_ros_parser(sub) -> None:
 
 def cmd_ros(args) -> int:
     """
-    ``robot_vib_ctrl ros``: launch with a progress bar, wait, print the outcome and the
-    metrics of the recorded run.
+    Run ``robot_vib_ctrl ros``: launch with a progress bar, wait, print the outcome.
+
+    Then the metrics of the recorded run.
     """
     from .ros.launcher import (
         checked_scenario,

@@ -40,7 +40,7 @@ class RunFileSink:
             w.write_point(T.GT_EE_POSITION, ns, T.BASE_FRAME, m.x_true)
 
     def mode(self, t: float, mode: str) -> None:
-        """The robot mode at t = 0 and at each change (``/sim_robot/robot_mode``)."""
+        """Write the robot mode at t = 0 and at each change (``/sim_robot/robot_mode``)."""
         self.w.write_string(T.ROBOT_MODE, seconds_to_ns(t), mode)
 
 

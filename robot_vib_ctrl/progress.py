@@ -1,6 +1,8 @@
 """
-Progress bars of long runs (offline and over ROS): a tqdm bar of simulated time with the rate
-in real-time units, counted from the first update (start-up is not counted).
+Progress bars of long runs, offline and over ROS.
+
+A tqdm bar of simulated time with the rate in real-time units, counted from the first update
+(start-up is not counted).
 """
 
 import sys

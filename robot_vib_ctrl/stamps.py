@@ -10,10 +10,10 @@ NS_PER_S = 1_000_000_000
 
 
 def seconds_to_ns(t: float) -> int:
-    """Simulation time [s] -> int nanoseconds (rounded to the nearest ns)."""
+    """Convert simulation time [s] to int nanoseconds (rounded to the nearest ns)."""
     return int(round(t * 1e9))
 
 
 def ns_to_seconds(ns: int) -> float:
-    """Int nanoseconds -> seconds."""
+    """Convert int nanoseconds to seconds."""
     return ns / 1e9

@@ -1,6 +1,8 @@
 """
-The paper's figures from run data.  Every function takes :class:`RunData` (one or a list, for
-overlays) and optional axes, returns the figure, and never calls ``plt.show``.
+The paper's figures from run data.
+
+Every function takes :class:`RunData` (one or a list, for overlays) and optional axes, returns
+the figure, and never calls ``plt.show``.
 
 Figs. 3/5/8: tracking errors per axis with a log-scale inset of the steady state; Figs. 4/6/9:
 velocity commands per joint; Fig. 7: base accelerations xi; Fig. 8: 3-D end-effector path vs
@@ -24,7 +26,11 @@ def _runs(runs):
 
 
 def _labels(runs, labels):
-    return labels if labels is not None else [r.label for r in runs]
+    if labels is None:
+        return [r.label for r in runs]
+    if len(labels) != len(runs):
+        raise ValueError(f'{len(labels)} labels for {len(runs)} runs')
+    return labels
 
 
 def tracking_errors(runs, labels=None, axes=None):
@@ -36,7 +42,7 @@ def tracking_errors(runs, labels=None, axes=None):
     fig = axes[0].figure
     for j, ax in enumerate(axes):
         inset = ax.inset_axes([0.58, 0.45, 0.4, 0.5])
-        for r, lab in zip(runs, labels):
+        for r, lab in zip(runs, labels, strict=True):
             e = r.x_tilde[:, j]
             ax.plot(r.t, e, lw=1, label=lab)
             late = r.t > TRANSIENT_S
@@ -60,7 +66,7 @@ def commands(runs, labels=None, axes=None):
         fig, axes = plt.subplots(n, 1, figsize=(8, 1.6 * n + 1), sharex=True)
     fig = axes[0].figure
     for i, ax in enumerate(axes):
-        for r, lab in zip(runs, labels):
+        for r, lab in zip(runs, labels, strict=True):
             ax.plot(r.t_cmd, r.qd_c[:, i], lw=0.8, label=lab)
         ax.set_ylabel(f'{runs[0].names[i]}\n[rad/s]', fontsize=8)
         ax.grid(alpha=0.3)
@@ -94,7 +100,7 @@ def path_3d(runs, labels=None, ax=None):
         fig = plt.figure(figsize=(6, 6))
         ax = fig.add_subplot(projection='3d')
     ax.plot(*runs[0].x_des.T, 'k--', lw=1, label='x_des')
-    for r, lab in zip(runs, labels):
+    for r, lab in zip(runs, labels, strict=True):
         ax.plot(*r.x.T, lw=1, label=lab)
     ax.set_xlabel('x [m]')
     ax.set_ylabel('y [m]')
@@ -147,14 +153,14 @@ def command_age(runs, labels=None, ax=None):
     """Realtime runs: histogram of the age of the held command at each tick (tick_stats)."""
     runs = _runs(runs)
     labels = _labels(runs, labels)
-    pairs = [(r, lab) for r, lab in zip(runs, labels) if r.tick_stats]
+    pairs = [(r, lab) for r, lab in zip(runs, labels, strict=True) if r.tick_stats]
     if not pairs:
         raise ValueError('no realtime run (with /sim_robot/tick_stats) among the runs')
     if ax is None:
         ax = plt.subplots(figsize=(8, 3.5))[1]
     ages = [r.tick_stats['command_age'] * 1e3 for r, _ in pairs]
     bins = np.linspace(0.0, max(float(a.max()) for a in ages) * 1.001 + 1e-9, 60)
-    for a, (_, lab) in zip(ages, pairs):
+    for a, (_, lab) in zip(ages, pairs, strict=True):
         ax.hist(a, bins=bins, histtype='step', lw=1.2, label=lab)
     ax.set_yscale('log')
     ax.set_xlabel('command age at the tick [ms]')

@@ -1,6 +1,8 @@
 """
-``robot_vib_ctrl report RUN [RUN ...]``: metrics (JSON), the paper's figures (PNG) and an
-index page (Markdown) from one run, or several overlaid with a metrics table.
+``robot_vib_ctrl report RUN [RUN ...]``: metrics, the paper's figures and an index page.
+
+Metrics (JSON), figures (PNG) and the index (Markdown) of one run, or several overlaid with a
+metrics table.
 """
 
 import json
@@ -61,7 +63,7 @@ def make_report(paths, out_dir, labels=None, progress=True, sources=None, start=
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     runs = []
-    for i, p in enumerate(paths):
+    for p in paths:
         t0 = time.perf_counter()
         bar = (tqdm(desc=f'  read {p}', unit=' msg', file=sys.stderr, leave=False,
                     dynamic_ncols=True) if progress else None)
@@ -79,8 +81,10 @@ def make_report(paths, out_dir, labels=None, progress=True, sources=None, start=
         if progress:
             print(f'  read {p} ({len(runs[-1].t)} samples, {time.perf_counter() - t0:.1f} s)',
                   file=sys.stderr)
+    if labels and len(labels) != len(runs):
+        raise ValueError(f'{len(labels)} --label for {len(runs)} runs: give one per run')
     labels = labels or (differing_settings(runs) if len(runs) > 1 else [runs[0].label])
-    for r, lab in zip(runs, labels):
+    for r, lab in zip(runs, labels, strict=True):
         r.label = lab
     metrics = {r.label: file_metrics(r) for r in runs}
     (out / 'metrics.json').write_text(json.dumps(metrics, indent=2))
@@ -98,7 +102,7 @@ def make_report(paths, out_dir, labels=None, progress=True, sources=None, start=
                             lambda r=r: plots.estimates(r)))
     sources = sources or [str(r.path) for r in runs]
     lines = ['# Run report', '', '| run | source |', '|---|---|']
-    lines += [f'| {r.label} | `{src}` |' for r, src in zip(runs, sources)]
+    lines += [f'| {r.label} | `{src}` |' for r, src in zip(runs, sources, strict=True)]
     lines += ['', '## Metrics', '',
               '| run | max\\|x~_j\\|, t ≤ 2 s [m] | max\\|x~_j\\|, last 10 s [m] | '
               'E‖x~‖², last 10 s [m²] | max\\|q̇_ci\\| [rad/s] | max\\|Δq̇_ci\\| per period |',

@@ -143,7 +143,7 @@ def diagnostic_table(config: str, seed: int, base_overrides, workers: int) -> st
     res = run_jobs([(config, base + ov, seed) for _, ov in DIAGNOSTICS], workers)
     rows = ['| variant | max\\|x~_j\\|, t ≤ 2 s [m] | max\\|x~_j\\|, last 10 s [m] | '
             'E‖x~‖², last 10 s [m²] |', '|---|---|---|---|']
-    for (label, _), m in zip(DIAGNOSTICS, res):
+    for (label, _), m in zip(DIAGNOSTICS, res, strict=True):
         rows.append(f'| {label} | {max(m["max_err_transient"]):.2e} | '
                     f'{max(m["max_err_steady"]):.2e} | {m["mean_sq_err_steady"]:.2e} |')
     return '\n'.join(rows)

@@ -77,7 +77,7 @@ def _paired(t_ref_ns: np.ndarray, td) -> FloatArray:
 
 
 def _tick_stats(path, td) -> dict:
-    """The batches of ``/sim_robot/tick_stats`` joined: label -> (M,) array."""
+    """Join the batches of ``/sim_robot/tick_stats``: label -> (M,) array."""
     if td.fields:                      # batches of one size: decoded in bulk
         batches = [(td.labels, row) for row in td['data']]
     else:                              # the last batch of a run is shorter
@@ -85,7 +85,7 @@ def _tick_stats(path, td) -> dict:
                     np.asarray(m.data, dtype=float)[m.layout.data_offset:]) for m in td.messages]
     parts = {label: [] for label in T.TICK_STATS_LABELS}
     for i, (labels, data) in enumerate(batches):
-        sizes = {label: size for label, size in labels}
+        sizes = dict(labels)
         if set(sizes) != set(parts) or len(set(sizes.values())) != 1 \
                 or sum(sizes.values()) != len(data):
             raise RunFileError(f'{path}: {T.TICK_STATS} message {i} has segments {labels} '
@@ -101,8 +101,10 @@ def _tick_stats(path, td) -> dict:
 def load_run(path, label: str | None = None, start: float | None = None,
              end: float | None = None, progress=None) -> RunData:
     """
-    Read a run directory or .mcap into :class:`RunData` (time range in seconds, optional;
-    ``progress`` as :func:`robot_vib_ctrl.recording.read_run`).
+    Read a run directory or .mcap into :class:`RunData`.
+
+    The time range is in seconds, optional; ``progress`` as
+    :func:`robot_vib_ctrl.recording.read_run`.
 
     Raises :class:`RunFileError` with a clear message for an unreadable file or a run that
     lacks one of the required topics (joint states, commands, ee position, x_des).
@@ -186,7 +188,7 @@ def differing_settings(runs: list[RunData]) -> list[str]:
     diff = [k for k in keys if len({f.get(k) for f in flats}) > 1]
     diff.sort(key=lambda k: not k.endswith('.type'))      # a different controller first
     labels = []
-    for r, f in zip(runs, flats):
+    for r, f in zip(runs, flats, strict=True):
         # the values this run has (another controller's gains are not "-" here)
         parts = [f'{k.split(".")[-1]}={f[k].strip(chr(34))}' for k in diff if k in f][:3]
         labels.append(', '.join(parts) if parts else r.label)

@@ -34,7 +34,7 @@ FloatArray = NDArray[np.float64]
 
 @njit(cache=True)
 def psi(x_tilde: FloatArray, varrho1: float, varpi: FloatArray) -> FloatArray:
-    """Performance function (14): ``varrho1 diag(exp(x~_j^2 - varpi_j^2)) x~``."""
+    """Evaluate the performance function (14): ``varrho1 diag(exp(x~_j^2 - varpi_j^2)) x~``."""
     return varrho1 * np.exp(x_tilde ** 2 - varpi ** 2) * x_tilde
 
 
@@ -128,7 +128,7 @@ def Upsilon_hat_rate(lam4: FloatArray, vt: FloatArray, z: FloatArray, gam4: Floa
 def adaptive_law(q, qd, x, x_des, xd_des, c, alpha, idx, mask, p, paper, iu0, iu1, varpi,
                  varrho0, eps, lam4, gam4, active, centres, inv_eta2, sc):
     """
-    The whole law (13)-(27) at one instant, composed from the equation functions above.
+    Evaluate the whole law (13)-(27) at one instant, from the equation functions above.
 
     ``sc = [varrho1, varrho2, lambda1, lambda2, lambda3, gamma1, gamma2, gamma3, damping]``.
     Returns ``qd_c, rates, x_tilde, z, qd_r, K_v`` with ``K_v = d qd_c / d qd``.
@@ -219,8 +219,10 @@ class AdaptiveParams:
     def from_mapping(cls, p: Mapping[str, Any], n: int,
                      theta_nominal: FloatArray) -> 'AdaptiveParams':
         """
-        Validate and build from the ``controller`` section (defaults and ranges:
-        :mod:`robot_vib_ctrl.core.schema`); every error names its parameter.
+        Validate and build from the ``controller`` section.
+
+        Defaults and ranges are :mod:`robot_vib_ctrl.core.schema`'s; every error names its
+        parameter.
         """
         S = Section('controller')
         theta0 = S.get(p, 'theta_hat0')
@@ -341,7 +343,7 @@ class AdaptiveNNController:
 
     # -- state ------------------------------------------------------------------------------
     def initial_state(self) -> FloatArray:
-        """Initial estimates theta_hat(0), beta_hat(0), Theta_hat(0), Upsilon_hat(0)."""
+        """Return the initial estimates theta_hat(0), beta_hat(0), Theta_hat(0), Upsilon_hat(0)."""
         P = self.P
         c = np.empty(self.dim)
         c[self.slices['theta_hat']] = P.theta_hat0
@@ -351,7 +353,7 @@ class AdaptiveNNController:
         return c
 
     def unpack(self, c: FloatArray) -> tuple[FloatArray, float, FloatArray, FloatArray]:
-        """Views theta_hat, beta_hat, Theta_hat, Upsilon_hat (n, n) of a flat state."""
+        """Return views theta_hat, beta_hat, Theta_hat, Upsilon_hat (n, n) of a flat state."""
         s = self.slices
         return (c[s['theta_hat']], float(c[s['beta_hat']][0]), c[s['Theta_hat']],
                 c[s['Upsilon_hat']].reshape(self.n, self.n))

@@ -41,7 +41,7 @@ class ResolvedRate:
         return []
 
     def evaluate(self, q, qd, x, x_des, xd_des, c) -> Evaluation:
-        """The law at one instant."""
+        """Evaluate the law at one instant."""
         J = self.kin.J_hat(q, self.kin.theta_true) * self.active
         x_tilde = x - x_des
         u, _ = limit_command(pinv(J, self.damping) @ (xd_des - self.K * x_tilde), self.limit)
@@ -56,5 +56,5 @@ class ResolvedRate:
         return c
 
     def step(self, dt, q, qd, x, x_des, xd_des, c):
-        """Sampled step."""
+        """Take one sampled step (no estimates to integrate)."""
         return self.evaluate(q, qd, x, x_des, xd_des, c), c

@@ -39,7 +39,7 @@ CONTROLLERS = {'adaptive_nn': AdaptiveNNController, 'resolved_rate': ResolvedRat
 
 
 def make_controller(params: Mapping[str, Any]):
-    """Controller from the ``controller`` section (``type``, ``robot.*``, gains)."""
+    """Build the controller of the ``controller`` section (``type``, ``robot.*``, gains)."""
     kind = Section('controller').get(params, 'type')
     if kind not in CONTROLLERS:
         raise ValueError(f'parameter controller.type must be one of {sorted(CONTROLLERS)}, '
@@ -88,9 +88,9 @@ class _Recorder:
     def __init__(self, N: int, n: int, nc: int, sink: Sink | None):
         self.k, self.sink = 0, sink
         z = lambda *s: np.full(s, np.nan)  # noqa: E731
-        self.cols = dict(t=z(N), q=z(N, n), qd=z(N, n), effort=z(N, n), qd_c=z(N, n),
-                         x=z(N, 3), x_true=z(N, 3), x_des=z(N, 3), xd_des=z(N, 3), xi=z(N, 3),
-                         c=z(N, nc))
+        self.cols = {'t': z(N), 'q': z(N, n), 'qd': z(N, n), 'effort': z(N, n),
+                     'qd_c': z(N, n), 'x': z(N, 3), 'x_true': z(N, 3), 'x_des': z(N, 3),
+                     'xd_des': z(N, 3), 'xi': z(N, 3), 'c': z(N, nc)}
 
     def __call__(self, m: Measurement, u, x_des, xd_des, c) -> None:
         k, a = self.k, self.cols
@@ -108,13 +108,13 @@ class _Recorder:
 
 
 def run_settings(run: Mapping[str, Any]) -> dict:
-    """Validated ``run`` section: duration, mode, control_rate, delay_periods, record_rate."""
+    """Validate the ``run`` section: duration, mode, control_rate, delay_periods, record_rate."""
     r = Section('run')
     r.check(run)
-    return dict(mode=r.get(run, 'mode'), duration=r.scalar(run, 'duration'),
-                control_rate=r.scalar(run, 'control_rate'),
-                record_rate=r.scalar(run, 'record_rate'),
-                delay_periods=int(r.get(run, 'delay_periods')))
+    return {'mode': r.get(run, 'mode'), 'duration': r.scalar(run, 'duration'),
+            'control_rate': r.scalar(run, 'control_rate'),
+            'record_rate': r.scalar(run, 'record_rate'),
+            'delay_periods': int(r.get(run, 'delay_periods'))}
 
 
 def simulate(scenario: Mapping[str, Mapping[str, Any]], *, seed: int | None = None,

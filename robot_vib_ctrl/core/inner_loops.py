@@ -36,7 +36,7 @@ class LinearParts:
 
 
 def _gain(S: Section, p: Mapping[str, Any], key: str, n: int) -> FloatArray:
-    """A gain given as a scalar, n diagonal values or a full n x n matrix (row-major)."""
+    """Read a gain given as a scalar, n diagonal values or a full n x n matrix (row-major)."""
     value = np.asarray(S.get(p, key), dtype=float)
     name = S.name(key)
     if value.size == 1:
@@ -63,7 +63,7 @@ class InnerLoop:
     n_states: int
 
     def initial_state(self, q0: FloatArray, gravity0: FloatArray) -> FloatArray:
-        """Internal state at t = 0 for a robot holding ``q0`` at rest against ``gravity0``."""
+        """Return the state at t = 0 of a robot holding ``q0`` at rest against ``gravity0``."""
         raise NotImplementedError
 
     def torque(self, q: FloatArray, qd: FloatArray, s: FloatArray, qd_c: FloatArray) -> FloatArray:
@@ -110,13 +110,13 @@ class PIVelocityLoop(InnerLoop):
         return qd_c
 
     def linear_parts(self):
-        Z, I = np.zeros((self.n, self.n)), np.eye(self.n)
-        return LinearParts(-self.K_i, -self.K_d, self.K_i, self.K_d, Z, Z, I)
+        Z, eye = np.zeros((self.n, self.n)), np.eye(self.n)
+        return LinearParts(-self.K_i, -self.K_d, self.K_i, self.K_d, Z, Z, eye)
 
 
 class PIDGravityLoop(InnerLoop):
     """
-    PID with model-based gravity compensation, another plausible closed loop:
+    PID with model-based gravity compensation, another plausible closed loop.
 
     ``tau = -K_d (qd - qd_c) - K_p (q - q_c) - K_i int (q - q_c) + G_nom(q)``,
     with ``G_nom`` the manufacturer's nominal gravity model (scaled by ``gravity_scale`` to
@@ -151,19 +151,20 @@ class PIDGravityLoop(InnerLoop):
         return np.concatenate([qd_c, q - s[:self.n]])
 
     def linear_parts(self):
-        n, Z, I = self.n, np.zeros((self.n, self.n)), np.eye(self.n)
+        n, Z, eye = self.n, np.zeros((self.n, self.n)), np.eye(self.n)
         return LinearParts(-self.K_p, -self.K_d, np.hstack([self.K_p, -self.K_i]), self.K_d,
-                           np.vstack([Z, I]), np.block([[Z, Z], [-I, Z]]),
-                           np.vstack([I, np.zeros((n, n))]))
+                           np.vstack([Z, eye]), np.block([[Z, Z], [-eye, Z]]),
+                           np.vstack([eye, np.zeros((n, n))]))
 
 
 def make_inner_loop(p: Mapping[str, Any], n: int,
                     gravity: Callable[[FloatArray], FloatArray]) -> InnerLoop:
     """
-    Build the hidden loop from the ``sim_robot.inner_loop`` section: ``type`` is ``pi`` (30) or
-    ``pid_gravity`` (defaults and ranges: :mod:`robot_vib_ctrl.core.schema`).
+    Build the hidden loop from the ``sim_robot.inner_loop`` section.
 
-    Gains accept a scalar, n values (diagonal) or n*n values (full matrix, row-major).
+    ``type`` is ``pi`` (30) or ``pid_gravity`` (defaults and ranges:
+    :mod:`robot_vib_ctrl.core.schema`).  Gains accept a scalar, n values (diagonal) or n*n
+    values (full matrix, row-major).
     """
     S = Section('sim_robot', 'inner_loop.')
     S.check(p)

@@ -63,8 +63,9 @@ def unit_jacobians(z, R, idx, mask):
 @njit(cache=True)
 def kinematic_terms(units, theta, qd):
     """
-    ``J_hat = sum_k theta_k dU_k`` (3, n) and ``Y(q, qd)`` (3, p) of (6) from the unit
-    Jacobians of the p kinematic vectors (the first p rows of ``units``).
+    Return ``J_hat = sum_k theta_k dU_k`` (3, n) and ``Y(q, qd)`` (3, p) of (6).
+
+    Both from the unit Jacobians of the p kinematic vectors (the first p rows of ``units``).
     """
     p, n = theta.shape[0], units.shape[1]
     J = np.zeros((3, n))
@@ -93,13 +94,13 @@ def excitation_Q(B, y, iu0, iu1):
     m = iu0.shape[0]
     Q = np.zeros((n, m))
     for col in range(m):
-        k, l = iu0[col], iu1[col]
+        k, kk = iu0[col], iu1[col]
         for i in range(n):
             s = 0.0
             for c in range(3):
-                s += B[k, i, c] * g[l, c]
-                if k != l:
-                    s += B[l, i, c] * g[k, c]
+                s += B[k, i, c] * g[kk, c]
+                if k != kk:
+                    s += B[kk, i, c] * g[k, c]
             Q[i, col] = s
     return Q
 
@@ -110,15 +111,15 @@ def excitation_G(B, Theta, iu0, iu1):
     n = B.shape[1]
     G = np.zeros((n, n))
     for col in range(iu0.shape[0]):
-        k, l = iu0[col], iu1[col]
+        k, kk = iu0[col], iu1[col]
         w = Theta[col]
         for i in range(n):
             for j in range(n):
                 s = 0.0
                 for c in range(3):
-                    s += B[k, i, c] * B[l, j, c]
-                    if k != l:
-                        s += B[l, i, c] * B[k, j, c]
+                    s += B[k, i, c] * B[kk, j, c]
+                    if k != kk:
+                        s += B[kk, i, c] * B[k, j, c]
                 G[i, j] += w * s
     return G
 

@@ -3,9 +3,10 @@ The black-box arm: stochastic dynamics (1) with the hidden loop and the base vib
 
 State ``y = [q, qd, s]`` (``s`` = hidden loop state).  Integration uses the two-stage
 Rosenbrock-W method "ROS2" of Verwer et al. (1999), here ``rosenbrock2_*``, second order for
-any approximation of the Jacobian in ``W = I - gamma h J``; here J holds the stiff linear part: the loop gains through
-``M(q)^-1`` (link 5: ``K_d / M_55 ~ 5e4 1/s``) and, in the continuous reference mode, the
-controller's direct feedthrough of the measured ``qd``.  Explicit RK4 would need h < 2e-5 s.
+any approximation of the Jacobian in ``W = I - gamma h J``; here J holds the stiff linear
+part: the loop gains through ``M(q)^-1`` (link 5: ``K_d / M_55 ~ 5e4 1/s``) and, in the
+continuous reference mode, the controller's direct feedthrough of the measured ``qd``.
+Explicit RK4 would need h < 2e-5 s.
 """
 
 from typing import Callable
@@ -27,14 +28,16 @@ ROSENBROCK2_GAMMA = 1.0 + 1.0 / np.sqrt(2.0)
 
 
 def rosenbrock2_step(f: Callable[[float, FloatArray], FloatArray],
-              solve: Callable[[FloatArray], FloatArray],
-              t: float, y: FloatArray, h: float, f0: FloatArray | None = None) -> FloatArray:
+                     solve: Callable[[FloatArray], FloatArray],
+                     t: float, y: FloatArray, h: float,
+                     f0: FloatArray | None = None) -> FloatArray:
     """
-    One step of the two-stage Rosenbrock-W method (Verwer et al.'s ROS2).
+    Take one step of the two-stage Rosenbrock-W method (Verwer et al.'s ROS2).
 
     Parameters
     ----------
-    f : callable ``f(t, y) -> ydot``
+    f : callable
+        ``f(t, y) -> ydot``.
     solve : callable
         ``solve(b)`` returns ``k`` with ``(I - ROSENBROCK2_GAMMA h J) k = b``.
     t, y, h : float, ndarray, float
@@ -85,7 +88,7 @@ class Plant:
         return np.concatenate([q0, qd0, s0])
 
     def split(self, y: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Views ``q, qd, s`` of a plant state."""
+        """Return views ``q, qd, s`` of a plant state."""
         n = self.n
         return y[:n], y[n:2 * n], y[2 * n:self.dim]
 

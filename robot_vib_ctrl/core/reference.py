@@ -49,9 +49,11 @@ class FixedPoint:
 
 class PointToPoint:
     """
-    Quintic move from ``(x0, v0)`` at ``t0`` to rest at ``point`` at ``t0 + duration``, then
-    holding it: position and velocity continuous at both ends, zero velocity and acceleration
-    at the goal (a retarget from a moving reference, e.g. an RViz click, without a step).
+    Quintic move from ``(x0, v0)`` at ``t0`` to rest at ``point`` at ``t0 + duration``.
+
+    Then it holds the point: position and velocity continuous at both ends, zero velocity and
+    acceleration at the goal (a retarget from a moving reference, e.g. an RViz click, without a
+    step).
     """
 
     kind = 'move'
@@ -81,10 +83,11 @@ class PointToPoint:
 
 class Retargetable:
     """
-    A reference that new goal points can replace while it runs (the reference node's
-    ``/clicked_point``): :meth:`goto` starts a :class:`PointToPoint` from wherever the
-    current reference is at that instant.  Goals outside the box ``[lower, upper]`` are
-    refused with the reason.
+    A reference that new goal points can replace while it runs.
+
+    The reference node's ``/clicked_point``: :meth:`goto` starts a :class:`PointToPoint` from
+    wherever the current reference is at that instant.  Goals outside the box
+    ``[lower, upper]`` are refused with the reason.
     """
 
     def __init__(self, base, lower, upper, transition_time: float):
@@ -121,8 +124,9 @@ class Retargetable:
 
 def make_retargetable(p: Mapping[str, Any]) -> Retargetable:
     """
-    :func:`make_reference` plus the goal box ``workspace_min``/``workspace_max`` [m] and
-    ``transition_time`` [s] of new goals.
+    Build :func:`make_reference` with a goal box for new goals.
+
+    The box is ``workspace_min``/``workspace_max`` [m]; ``transition_time`` [s] of new goals.
     """
     S = Section('reference')
     return Retargetable(make_reference(p), S.vector(p, 'workspace_min', 3, broadcast=False),
@@ -132,8 +136,10 @@ def make_retargetable(p: Mapping[str, Any]) -> Retargetable:
 
 def make_reference(p: Mapping[str, Any]):
     """
-    Reference from the ``reference`` section: ``type: paper`` (29) or ``type: point`` with
-    ``point`` (defaults and ranges: :mod:`robot_vib_ctrl.core.schema`).
+    Build the reference of the ``reference`` section.
+
+    ``type: paper`` (29) or ``type: point`` with ``point`` (defaults and ranges:
+    :mod:`robot_vib_ctrl.core.schema`).
     """
     S = Section('reference')
     S.check(p)

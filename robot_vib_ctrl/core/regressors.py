@@ -59,16 +59,16 @@ class UnitJacobians:
         self.mask = np.array([[j <= v.body for j in range(n)] for v in vectors], float)
 
     def __call__(self, q: FloatArray) -> FloatArray:
-        """Unit Jacobians at q, shape (K, n, 3) (row j is ``d u_k / dq_j``)."""
+        """Return the unit Jacobians at q, shape (K, n, 3) (row j is ``d u_k / dq_j``)."""
         return self.from_axes(*self.robot.joint_axes(q))
 
     def from_axes(self, z: FloatArray, R: FloatArray) -> FloatArray:
-        """Same, from precomputed :meth:`Robot.joint_axes` output."""
+        """Return the same, from precomputed :meth:`Robot.joint_axes` output."""
         return unit_jacobians(z, R, self.idx, self.mask)
 
 
 def _unit_jacobians(robot: Robot, q: FloatArray, vectors: list[BodyVector]) -> FloatArray:
-    """Unit Jacobians as (K, 3, n): ``out[k, :, j] = z_j x u_k``."""
+    """Return the unit Jacobians as (K, 3, n): ``out[k, :, j] = z_j x u_k``."""
     return UnitJacobians(robot, vectors)(q).transpose(0, 2, 1)
 
 
@@ -77,7 +77,7 @@ def _nonzero_columns(robot: Robot, vectors: list[BodyVector], rng: np.random.Gen
     for _ in range(_PROBE_SAMPLES):
         keep |= np.abs(_unit_jacobians(robot, rng.uniform(-np.pi, np.pi, robot.n),
                                        vectors)).max(axis=(1, 2)) > 1e-12
-    return [v for v, k in zip(vectors, keep) if k]
+    return [v for v, k in zip(vectors, keep, strict=True) if k]
 
 
 class KinematicRegressor:
@@ -109,7 +109,7 @@ class KinematicRegressor:
         return len(self.vectors)
 
     def Y(self, q: FloatArray, qd: FloatArray) -> FloatArray:
-        """Kinematic regressor Y(q, qd) of (6), shape (3, p) (the controller's kernel)."""
+        """Return the kinematic regressor of (6), shape (3, p) (the controller's kernel)."""
         return kinematic_terms(self._unit(q), np.zeros(self.p),
                                np.ascontiguousarray(qd, dtype=float))[1]
 
@@ -262,7 +262,7 @@ class ExcitationRegressor:
         return excitation_Q(B, np.ascontiguousarray(y, dtype=float), *self.iu)
 
     def Q(self, q: FloatArray, y: FloatArray) -> FloatArray:
-        """Q(q, y) of (8), shape (n, m_bar)."""
+        """Return the excitation regressor Q of (8) at (q, y), shape (n, m_bar)."""
         return self.Q_from_basis(self.gamma.basis(q), y)
 
     def G_hat(self, B: FloatArray, Theta_hat: FloatArray) -> FloatArray:

@@ -104,7 +104,7 @@ class RobotDescription:
                                               if k in p}}, prefix)
 
     def link_placement(self, i: int) -> pin.SE3:
-        """Fixed part ``Tz(d_i) Tx(a_i) Rx(alpha_i)`` of DH row i (0-based)."""
+        """Return the fixed part ``Tz(d_i) Tx(a_i) Rx(alpha_i)`` of DH row i (0-based)."""
         return pin.SE3(pin.utils.rotate('x', float(self.alpha[i])),
                        np.array([self.a[i], 0.0, self.d[i]]))
 
@@ -181,7 +181,7 @@ class Robot:
         return pin.updateFramePlacement(self.model, self.data, self.ee).translation.copy()
 
     def jacobian(self, q: FloatArray) -> FloatArray:
-        """Translational Jacobian J(q) with xdot = J qd, shape (3, n) [m/rad]."""
+        """Return the translational Jacobian J(q), xdot = J qd, shape (3, n) [m/rad]."""
         J = pin.computeFrameJacobian(self.model, self.data, q, self.ee,
                                      pin.LOCAL_WORLD_ALIGNED)
         return J[:3].copy()

@@ -119,15 +119,17 @@ class RobotInterface:
         return self.sim.braked
 
     def measure(self) -> Measurement:
-        """The sensors at the current time; commands accepted from now on answer this tick."""
+        """Read the sensors now; commands accepted from now on answer this tick."""
         self.tick = self.k
         return self.sim.measure()
 
     # --------------------------------------------------------------------- commands
     def accept(self, u: FloatArray, now: float) -> tuple[Rejection, str] | None:
         """
-        A command from the driver at time ``now`` [s]: ``(reason, message)`` if the firmware
-        rejects it (never held), else None.  It answers the state last measured.
+        Take a command from the driver at time ``now`` [s].
+
+        Returns ``(reason, message)`` if the firmware rejects it (never held), else None.  It
+        answers the state last measured.
         """
         self.commands += 1
         u = np.asarray(u, dtype=float).ravel()
@@ -172,8 +174,10 @@ class RobotInterface:
 
     def watchdog(self, now: float, detail: str, since: float | None = None) -> bool:
         """
-        Trip if the watchdog expired at ``now`` (no valid command for ``watchdog_timeout``
-        since the last one, or since ``since``); the reason is ``detail`` with its cause.
+        Trip if the watchdog expired at ``now``.
+
+        Expired: no valid command for ``watchdog_timeout`` since the last one, or since
+        ``since``; the reason is ``detail`` with its cause.
         """
         if not self.supervisor.watchdog_expired(now, since):
             return False
@@ -185,8 +189,9 @@ class RobotInterface:
 
     def reset(self, now: float) -> tuple[bool, str]:
         """
-        Leave FAULT (refused while something bad persists); the brakes keep holding until
-        the first command after it is held.
+        Leave FAULT (refused while something bad persists).
+
+        The brakes keep holding until the first command after it is held.
         """
         ok, message = self.supervisor.reset(now, self.sim.y[self.n:2 * self.n])
         if ok:
@@ -196,9 +201,10 @@ class RobotInterface:
     # ---------------------------------------------------------------- realtime stats
     def record_tick(self, wall: float) -> None:
         """
-        Realtime: the state of this tick went out at wall time ``wall``: record whether a
-        fresh command came since the previous tick and the held command's age (measured
-        from the first valid command on, while RUNNING).
+        Record the freshness of a realtime tick whose state went out at wall time ``wall``.
+
+        Whether a fresh command came since the previous tick, and the held command's age
+        (measured from the first valid command on, while RUNNING).
         """
         if self.supervisor.last_valid is not None and self.running:
             self.tick_stats.record(wall, self.t, self.fresh > 0,

@@ -1,6 +1,8 @@
 """
-Scenario files: one YAML in ``node_name: ros__parameters:`` form drives the ROS nodes and the
-offline closed loop.  Sections: ``sim_robot``, ``controller``, ``reference`` and ``run``.
+Scenario files: one YAML drives the ROS nodes and the offline closed loop.
+
+The file is in ``node_name: ros__parameters:`` form.  Sections: ``sim_robot``, ``controller``,
+``reference`` and ``run``.
 """
 
 import datetime as _dt
@@ -18,8 +20,10 @@ SECTIONS = ('sim_robot', 'controller', 'reference', 'run')
 
 def package_config_dir() -> Path:
     """
-    The shipped scenarios: package data ``robot_vib_ctrl/config`` (editable or not, pip or
-    colcon; ``config/`` of the source tree links to it).
+    Return the directory of the shipped scenarios.
+
+    It is package data, ``robot_vib_ctrl/config`` (editable or not, pip or colcon; ``config/``
+    of the source tree links to it).
     """
     path = Path(str(resources.files('robot_vib_ctrl') / 'config'))
     if not (path / 'paper.yaml').is_file():
@@ -29,7 +33,7 @@ def package_config_dir() -> Path:
 
 
 def resolve_config(name: str | Path) -> Path:
-    """A config path, or the name of a shipped config (``paper``, ``ros``...)."""
+    """Resolve a config path, or the name of a shipped config (``paper``, ``ros``...)."""
     p = Path(name)
     if p.is_file():
         return p

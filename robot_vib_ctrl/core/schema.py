@@ -73,7 +73,7 @@ class Param:
         return f'in {"(" if self.strict else "["}{self.low:g}, {self.high:g}]'
 
     def describe(self) -> str:
-        """The one-line description a user reads (``ros2 param describe``)."""
+        """Return the one-line description a user reads (``ros2 param describe``)."""
         unit = f' [{self.unit}]' if self.unit else ''
         rng = self.range_text()
         dflt = '' if self.default is REQUIRED or self.default is None else \
@@ -89,8 +89,8 @@ def _v(default, doc, unit='', low=None, high=None, strict=False, **kw) -> Param:
     return Param('floats', default, doc, unit, low, high, strict, **kw)
 
 
-POS = dict(low=0.0, strict=True)
-NONNEG = dict(low=0.0)
+POS = {'low': 0.0, 'strict': True}
+NONNEG = {'low': 0.0}
 #: the paper's controller, its baselines
 NN, RR, WANG = 'adaptive_nn', 'resolved_rate', 'wang_observer'
 
@@ -395,11 +395,11 @@ class Section:
                 raise unknown_key_error(self.section, self.prefix + key, self.table)
 
     def sub(self, key: str) -> 'Section':
-        """The sub-section ``key`` (e.g. ``projection``)."""
+        """Return the sub-section ``key`` (e.g. ``projection``)."""
         return Section(self.section, f'{self.prefix}{key}.')
 
     def spec(self, key: str) -> Param:
-        """The schema entry of ``key`` (relative to this sub-section)."""
+        """Return the schema entry of ``key`` (relative to this sub-section)."""
         return self.table[self.prefix + key]
 
     def name(self, key: str) -> str:
@@ -407,14 +407,16 @@ class Section:
         return f'{self.section}.{self.prefix}{key}'
 
     def default(self, p: Mapping[str, Any], key: str):
-        """The default of ``key`` (by the sibling ``type`` where it depends on it)."""
+        """Return the default of ``key`` (by the sibling ``type`` where it depends on it)."""
         spec = self.spec(key)
         return spec.by_type.get(p.get('type'), spec.default)
 
     def get(self, p: Mapping[str, Any], key: str, default=None):
         """
-        The given value, checked, else the schema's default (``default`` where the schema
-        derives it: None there); a missing required parameter is a ValueError.
+        Return the given value, checked, else the schema's default.
+
+        ``default`` stands in where the schema derives the default (None there); a missing
+        required parameter is a ValueError.
         """
         spec = self.spec(key)
         value = p.get(key)

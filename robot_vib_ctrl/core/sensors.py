@@ -59,7 +59,7 @@ class EffortSensor:
         self._t = 0.0
 
     def __call__(self, t: float, tau: FloatArray) -> FloatArray:
-        """The reported effort at time ``t`` [s] for the true motor torque ``tau`` [N m]."""
+        """Return the effort reported at time ``t`` [s] for the motor torque ``tau`` [N m]."""
         if self.n == 0:
             return np.zeros(0)
         if self._filtered is None or self.cutoff == 0:

@@ -1,6 +1,7 @@
 """
-The black-box robot's hardware as one object: plant, hidden loop, joint brakes, vibration and
-sensors (tracker, effort), built from the ``sim_robot`` section of a config file.
+The black-box robot's hardware as one object, from the ``sim_robot`` section of a config file.
+
+Plant, hidden loop, joint brakes, vibration and sensors (tracker, effort).
 
 Its firmware (command validation, limits, hold and delay, the protective stop) is
 :class:`robot_vib_ctrl.core.robot_interface.RobotInterface`, which owns one of these; the
@@ -119,8 +120,10 @@ class SimRobot:
 
     def release_brakes(self) -> None:
         """
-        Open the brakes without a jump: the hidden loop first takes the load at the brake pose
-        (its state re-initialised as at t = 0, holding q against gravity), then the brakes open.
+        Open the brakes without a jump.
+
+        The hidden loop first takes the load at the brake pose (its state re-initialised as at
+        t = 0, holding q against gravity), then the brakes open.
         """
         if not self.braked:
             return

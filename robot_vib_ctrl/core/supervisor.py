@@ -39,10 +39,7 @@ FloatArray = NDArray[np.float64]
 
 
 class RobotMode(StrEnum):
-    """
-    State of the command interface (the string is what ``/sim_robot/robot_mode`` starts
-    with).
-    """
+    """State of the command interface (what ``/sim_robot/robot_mode`` starts with)."""
 
     RUNNING = 'RUNNING'
     DECELERATING = 'DECELERATING'
@@ -113,8 +110,10 @@ def check_command(u: FloatArray, n: int) -> tuple[Rejection, str] | None:
 
 def shape(u: FloatArray, prev: FloatArray, limits: Limits, period: float) -> FloatArray:
     """
-    UR-like: scale ``u`` to the velocity limit, then its change from ``prev`` to the
-    acceleration limit over one period (each a scaling of the whole vector).
+    Shape a command as UR does: scale it down to the limits.
+
+    ``u`` is scaled to the velocity limit, then its change from ``prev`` to the acceleration
+    limit over one period (each a scaling of the whole vector).
     """
     peak = np.max(np.abs(u)) if u.size else 0.0
     if peak > limits.velocity:
@@ -149,6 +148,8 @@ def decelerate(u: FloatArray, decel_limit: float, period: float) -> FloatArray:
 
 def rejection_summary(counts: Mapping[str, int]) -> str:
     """
+    Summarise rejection counts for a fault reason.
+
     ``'212 rejected commands (non-finite)'``, ``'3 rejected commands (2 non-finite, 1 wrong
     length)'``; '' for none.
     """
@@ -225,8 +226,10 @@ class Supervisor:
 
     def set_watchdog_timeout(self, value: float) -> str:
         """
-        Change the watchdog at runtime; returns a log line, raises ValueError if refused:
-        below :func:`watchdog_minimum` (or 0, off) while RUNNING.
+        Change the watchdog at runtime; return a log line.
+
+        Raises ValueError if refused: below :func:`watchdog_minimum` (or 0, off) while
+        RUNNING.
         """
         value = float(value)
         if not np.isfinite(value) or value < 0:
@@ -242,8 +245,10 @@ class Supervisor:
 
     def watchdog_expired(self, now: float, since: float | None = None) -> bool:
         """
-        True if the watchdog is armed and nothing valid came for ``watchdog_timeout``
-        (measured from ``since``, default the last valid command).
+        Tell whether the watchdog is armed and expired.
+
+        Expired: nothing valid came for ``watchdog_timeout``, measured from ``since`` (default:
+        the last valid command).
         """
         if (self.watchdog_timeout <= 0 or self.last_valid is None
                 or self.state is not RobotMode.RUNNING):
@@ -253,8 +258,9 @@ class Supervisor:
 
     def watchdog_reason(self, detail: str) -> str:
         """
-        The reason of a watchdog stop, with the malformed commands that came instead:
-        ``watchdog after 212 rejected commands (non-finite): <detail>``.
+        Return the reason of a watchdog stop, with the malformed commands that came instead.
+
+        E.g. ``watchdog after 212 rejected commands (non-finite): <detail>``.
         """
         cause = rejection_summary(self._since_valid)
         return f'watchdog after {cause}: {detail}' if cause else f'watchdog: {detail}'
@@ -271,7 +277,7 @@ class Supervisor:
 
     def step(self, target: FloatArray) -> FloatArray:
         """
-        The command to hold for the next period, given the controller's ``target``.
+        Return the command to hold for the next period, given the controller's ``target``.
 
         RUNNING: ``target`` through the limits (strict: a violation rejects it and starts a
         stop); DECELERATING: the ramp; FAULT: zero.
@@ -298,8 +304,10 @@ class Supervisor:
     # ---------------------------------------------------------------------------- reset
     def reset(self, now: float, qd: FloatArray) -> tuple[bool, str]:
         """
-        Leave FAULT (the ``/sim_robot/reset`` service); refused while something bad persists:
-        still decelerating, joints not at rest, or malformed commands still arriving.
+        Leave FAULT (the ``/sim_robot/reset`` service).
+
+        Refused while something bad persists: still decelerating, joints not at rest, or
+        malformed commands still arriving.
         """
         if self.state is RobotMode.RUNNING:
             return True, 'robot is RUNNING: nothing to reset'

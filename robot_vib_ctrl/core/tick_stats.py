@@ -93,9 +93,11 @@ class TickStats:
 
     def record(self, wall: float, t: float, fresh: bool, age: float) -> None:
         """
-        One measured tick: at wall time ``wall`` [s] the robot published the state of
-        simulation time ``t`` [s]; ``fresh``: a command came since the previous tick;
-        ``age``: wall time since the held command was received [s].
+        Record one measured tick.
+
+        At wall time ``wall`` [s] the robot published the state of simulation time ``t`` [s];
+        ``fresh``: a command came since the previous tick; ``age``: wall time since the held
+        command was received [s].
         """
         self._interval.append(np.nan if self._last_wall is None else wall - self._last_wall)
         self._last_wall = wall
@@ -105,15 +107,16 @@ class TickStats:
 
     def batch(self, final: bool = False) -> list[tuple[str, FloatArray]] | None:
         """
-        The ticks not handed out yet as labelled segments (:data:`LABELS`), once
-        ``batch_size`` of them are there (or any with ``final``); else None.
+        Hand out the ticks not handed out yet as labelled segments (:data:`LABELS`).
+
+        Once ``batch_size`` of them are there (or any with ``final``); else None.
         """
         i, j = self._sent, len(self._t)
         if j == i or (j - i < self.batch_size and not final):
             return None
         self._sent = j
         return [(label, np.asarray(values[i:j], dtype=float)) for label, values in
-                zip(LABELS, (self._t, self._fresh, self._age, self._interval))]
+                zip(LABELS, (self._t, self._fresh, self._age, self._interval), strict=True)]
 
     @property
     def pending(self) -> int:

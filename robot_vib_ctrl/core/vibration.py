@@ -44,9 +44,10 @@ class VibrationParams:
     @classmethod
     def from_mapping(cls, p: Mapping[str, Any]) -> 'VibrationParams':
         """
-        Build from ``b``, ``power``, ``t_c``, ``enabled`` (the ``sim_robot.vibration``
-        section, defaults and ranges of :mod:`robot_vib_ctrl.core.schema`); ValueError names a
-        bad parameter.
+        Build from ``b``, ``power``, ``t_c``, ``enabled``: the ``sim_robot.vibration`` section.
+
+        Defaults and ranges are :mod:`robot_vib_ctrl.core.schema`'s; ValueError names a bad
+        parameter.
         """
         S = Section('sim_robot', 'vibration.')
         S.check(p)
@@ -74,7 +75,7 @@ def stationary_mean_square(params: VibrationParams) -> FloatArray:
 
 
 def paper_mean_square(params: VibrationParams) -> FloatArray:
-    """The paper's stated E[xi_i^2] = A/(pi b) atan(pi b / (50 t_c)) (Sec. V)."""
+    """Return the paper's stated E[xi_i^2] = A/(pi b) atan(pi b / (50 t_c)) (Sec. V)."""
     return params.power / (np.pi * params.b) * np.arctan(np.pi * params.b / (50 * params.t_c))
 
 
@@ -104,7 +105,7 @@ class BaseVibration:
         return self._sigma * self.rng.standard_normal(3)
 
     def xi(self, t: float) -> FloatArray:
-        """Base acceleration xi(t), shape (3,) [m/s^2]."""
+        """Return the base acceleration at time t, shape (3,) [m/s^2]."""
         if not self.params.enabled:
             return np.zeros(3)
         tc = self.params.t_c

@@ -92,8 +92,10 @@ def reference_acceleration(J: FloatArray, J_pinv: FloatArray, J_pinv_dot: FloatA
                            qd: FloatArray, xd_des: FloatArray, xdd_des: FloatArray,
                            gamma: FloatArray, x_tilde: FloatArray) -> FloatArray:
     """
-    [15] reconstructed eq. (B3): ``qdd_r = d/dt(J^+) (xd_des - gamma x~) + J^+ (xdd_des -
-    gamma (J qd - xd_des))``, the exact derivative of (B1) with ``d x~/dt = J qd - xd_des``.
+    [15] reconstructed eq. (B3): the reference acceleration, the exact derivative of (B1).
+
+    ``qdd_r = d/dt(J^+) (xd_des - gamma x~) + J^+ (xdd_des - gamma (J qd - xd_des))``, with
+    ``d x~/dt = J qd - xd_des``.
 
     Needs no joint acceleration (this is why the dynamic compensator is realisable).
     """
@@ -129,7 +131,8 @@ def integral_error(q: FloatArray, q_c_hat: FloatArray) -> FloatArray:
 def velocity_command(qd_ref: FloatArray, w_hat_I: FloatArray, e: FloatArray,
                      Lam: FloatArray, Y: FloatArray, a_hat_d: FloatArray) -> FloatArray:
     """
-    [15] reconstructed eq. (B6), the "dynamic" joint velocity command:
+    [15] reconstructed eq. (B6), the "dynamic" joint velocity command.
+
     ``qd_c = qd_r + W_hat_I e + Lambda Y_d a_hat_d`` (W_hat_I = diag(w_hat_I), Lambda diag).
     """
     return qd_ref + w_hat_I * e + Lam * (Y @ a_hat_d)
@@ -167,8 +170,10 @@ class WangParams:
     @classmethod
     def from_mapping(cls, p: Mapping[str, Any], n: int, n_a: int) -> 'WangParams':
         """
-        Validate and build from the ``controller`` section (``n_a``: size of a_hat_d;
-        defaults and ranges: :mod:`robot_vib_ctrl.core.schema`); errors name the parameter.
+        Validate and build from the ``controller`` section.
+
+        ``n_a``: size of a_hat_d; defaults and ranges: :mod:`robot_vib_ctrl.core.schema`;
+        errors name the parameter.
         """
         S = Section('controller')
         w_min, w_max = S.scalar(p, 'w_hat_I_min'), S.scalar(p, 'w_hat_I_max')
@@ -245,7 +250,7 @@ class WangObserverAdaptive:
         return [(k, v.stop - v.start) for k, v in self.slices.items()]
 
     def unpack(self, c: FloatArray) -> dict[str, FloatArray]:
-        """Views of the segments of a flat state."""
+        """Return views of the segments of a flat state."""
         return {k: c[v] for k, v in self.slices.items()}
 
     # -- law --------------------------------------------------------------------------------
@@ -263,7 +268,9 @@ class WangObserverAdaptive:
                  xd_des: FloatArray, c: FloatArray, xdd_des: FloatArray | None = None
                  ) -> Evaluation:
         """
-        The law (B1)-(B8) at one instant with reference acceleration ``xdd_des`` (default 0).
+        Evaluate the law (B1)-(B8) at one instant with reference acceleration ``xdd_des``.
+
+        ``xdd_des`` defaults to 0.
 
         Returns the command (locked joints zeroed, optional ``command_limit`` applied) and the
         state rates: (B7), (B8), ``q_c_hat' = qd_c`` (the command actually sent), 0 for the

@@ -165,7 +165,7 @@ def joint_state_layout(names, counts, frame_id=''):
     layout.uint32(len(names))
     for name in names:
         layout.string(name)
-    for field, count in zip(JOINT_STATE_FIELDS, counts):
+    for field, count in zip(JOINT_STATE_FIELDS, counts, strict=True):
         layout.float64s(field, count)
     return layout
 

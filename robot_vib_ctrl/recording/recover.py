@@ -1,7 +1,9 @@
 """
-Salvage a run whose writer was killed (SIGKILL, power loss): an MCAP file without summary or
-index.  Every complete chunk before the break is read sequentially (CRC-checked) and written,
-with schemas, channels and metadata, into a new, complete run directory.
+Salvage a run whose writer was killed (SIGKILL, power loss).
+
+Such a run is an MCAP file without summary or index.  Every complete chunk before the break is
+read sequentially (CRC-checked) and written, with schemas, channels and metadata, into a new,
+complete run directory.
 
 The new run is written next to ``output`` under a temporary name and moved into place only
 when it is complete, so a failure (a full disk, an interrupt) leaves nothing half-made.
@@ -34,7 +36,7 @@ class RecoverReport:
 
 def _readable(records):
     """
-    The records up to the first one that cannot be read; then ``(None, reason)``.
+    Yield the records up to the first one that cannot be read, then ``(None, reason)``.
 
     A truncated or corrupt file makes the mcap reader raise whatever its parser meets
     (``EndOfFile``, ``struct.error``, a CRC or decompression error...): each ends the readable

@@ -37,7 +37,7 @@ LIBRARY = 'robot_vib_ctrl.recording'
 
 @lru_cache(maxsize=None)
 def message_definition(msgtype):
-    """
+    r"""
     Return the rosbag2 'ros2msg' schema text of a message type.
 
     Parameters

@@ -130,8 +130,10 @@ class ControllerNode(PackageNode):
 
     def _on_gains(self, section: dict) -> None:
         """
-        A runtime change of writable gains: a new controller from the changed section,
-        same estimate vector (raises ValueError to refuse the change).
+        Apply a runtime change of writable gains.
+
+        The change makes a new controller from the changed section, with the same estimate
+        vector (raises ValueError to refuse the change).
         """
         from ..core.closed_loop import make_controller
         ctrl = make_controller(section)
@@ -141,8 +143,10 @@ class ControllerNode(PackageNode):
 
     def _warm_up(self) -> None:
         """
-        One throw-away step (results discarded; ``step`` is functional), so that the
-        compiled kernels are loaded before the first real joint state arrives.
+        Take one throw-away step so that the compiled kernels are loaded early.
+
+        Its results are discarded (``step`` is functional); the compiled kernels are then
+        loaded before the first real joint state arrives.
         """
         n = len(self.joints)
         x = np.array([0.2, 0.2, 0.4])

@@ -40,14 +40,18 @@ def clock_msg(ns: int) -> Clock:
 
 # --------------------------------------------------------------------------- float arrays
 def to_array(values: FloatArray) -> array:
-    """A float64 vector as the ``array('d')`` rosidl stores float64[] in (fast assignment)."""
+    """
+    Return a float64 vector as the ``array('d')`` rosidl stores float64[] in.
+
+    That array makes the assignment to a message field fast.
+    """
     out = array('d')
     out.frombytes(np.ascontiguousarray(values, dtype=np.float64).tobytes())
     return out
 
 
 def from_array(values) -> FloatArray:
-    """A float64[] message field (``array('d')`` or sequence) as a new numpy vector."""
+    """Return a float64[] message field (``array('d')`` or sequence) as a new numpy vector."""
     if isinstance(values, array):
         return np.frombuffer(values, dtype=np.float64).copy()
     return np.asarray(values, dtype=np.float64).copy()
@@ -140,13 +144,13 @@ def vector3_msg(ns: int, xyz: FloatArray, frame_id: str) -> Vector3Stamped:
 
 
 def point_xyz(msg: PointStamped) -> FloatArray:
-    """The point of a PointStamped as a (3,) vector."""
+    """Return the point of a PointStamped as a (3,) vector."""
     p = msg.point
     return np.array([p.x, p.y, p.z])
 
 
 def vector3_xyz(msg: Vector3Stamped) -> FloatArray:
-    """The vector of a Vector3Stamped as a (3,) vector."""
+    """Return the vector of a Vector3Stamped as a (3,) vector."""
     v = msg.vector
     return np.array([v.x, v.y, v.z])
 
@@ -174,10 +178,10 @@ def float64_array_msg(data: FloatArray, labels: Sequence[tuple[str, int]] = ()
 
 
 def float64_array_data(msg: Float64MultiArray) -> FloatArray:
-    """The data of a Float64MultiArray as a numpy vector (``data_offset`` honoured)."""
+    """Return the data of a Float64MultiArray as a numpy vector (``data_offset`` honoured)."""
     return from_array(msg.data)[msg.layout.data_offset:]
 
 
 def float64_array_labels(msg: Float64MultiArray) -> list[tuple[str, int]]:
-    """The labelled segments (label, size) of a Float64MultiArray."""
+    """Return the labelled segments (label, size) of a Float64MultiArray."""
     return [(d.label, int(d.size)) for d in msg.layout.dim]

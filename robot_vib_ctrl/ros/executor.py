@@ -107,7 +107,7 @@ class LeanExecutor:
         return self._lists
 
     def _ready(self, ws, kind: str):
-        """The entities of ``kind`` that ``ws`` reports ready (and the node still has)."""
+        """Yield the entities of ``kind`` that ``ws`` reports ready (and the node still has)."""
         table = self._entities[kind]
         for pointer in ws.get_ready_entities(kind):
             entity = table.get(pointer)

@@ -72,7 +72,7 @@ class LaunchResult:
         return not self.timed_out and all(c == 0 for c in self.returncodes.values())
 
     def log(self, node: str) -> str:
-        """The output of a node."""
+        """Return the output of a node."""
         return (self.logdir / f'{node}.log').read_text(errors='replace')
 
 
@@ -91,7 +91,7 @@ def node_env(domain_id: int, logdir: Path, base: dict | None = None) -> dict:
 
 
 def node_names(record: bool, reference: str) -> tuple[str, ...]:
-    """The nodes of a launch, the recorder first (it must listen before tick 0)."""
+    """Return the nodes of a launch, the recorder first (it must listen before tick 0)."""
     return (('recorder',) if record else ()) + tuple(
         n for n in NODES if not (n == 'reference' and reference == 'internal'))
 
@@ -102,10 +102,11 @@ def write_params(path: Path, scenario: str, overrides: list[str], duration: floa
                  reference: str = 'topics', node_params: dict | None = None,
                  priority: int = 0, sim_stats: Path | None = None) -> Path:
     """
-    The parameter file of all nodes (``node: ros__parameters:`` blocks); ``priority`` is
-    the ``realtime_priority`` of the loop's nodes (not the recorder's); ``node_params``
-    adds ``{node: {parameter: value}}``; ``adaptive_state`` (record the controller's
-    estimates) defaults to whether the scenario's controller has any.
+    Write the parameter file of all nodes (``node: ros__parameters:`` blocks).
+
+    ``priority`` is the ``realtime_priority`` of the loop's nodes (not the recorder's);
+    ``node_params`` adds ``{node: {parameter: value}}``; ``adaptive_state`` (record the
+    controller's estimates) defaults to whether the scenario's controller has any.
     """
     if adaptive_state is None:
         from ..core.closed_loop import make_controller
@@ -151,7 +152,7 @@ def write_params(path: Path, scenario: str, overrides: list[str], duration: floa
 
 
 def scenario_duration(scenario: str, overrides) -> float:
-    """The scenario's ``run.duration`` [s] (with its overrides)."""
+    """Return the scenario's ``run.duration`` [s] (with its overrides)."""
     from ..core.closed_loop import run_settings
     from ..core.scenario import load_scenario
     return run_settings(load_scenario(scenario, list(overrides or []))['run'])['duration']
@@ -159,8 +160,10 @@ def scenario_duration(scenario: str, overrides) -> float:
 
 def checked_scenario(scenario: str, overrides, duration: float) -> dict:
     """
-    The loaded scenario, or ValueError if ROS cannot run it as asked (a continuous-mode
-    scenario, a duration that is not > 0): before any process starts.
+    Return the loaded scenario, or raise ValueError if ROS cannot run it as asked.
+
+    ROS cannot run a continuous-mode scenario, nor a duration that is not > 0; the check
+    comes before any process starts.
     """
     from ..core.closed_loop import run_settings
     from ..core.scenario import load_scenario
@@ -175,7 +178,11 @@ def checked_scenario(scenario: str, overrides, duration: float) -> dict:
 
 
 def _sim_progress(log: Path) -> float | None:
-    """Simulation time of the sim's last ``progress: t=...`` line (None before the first)."""
+    """
+    Return the simulation time of the sim's last ``progress: t=...`` line.
+
+    None before the first such line.
+    """
     try:
         with open(log, 'rb') as f:
             f.seek(0, os.SEEK_END)
@@ -189,8 +196,10 @@ def _sim_progress(log: Path) -> float | None:
 
 def _stop(procs: dict, names, timeout: float, stopped: list) -> list:
     """
-    SIGINT the named running children (appended to ``stopped``), SIGKILL those still alive
-    after ``timeout``; returns the names that needed SIGKILL.
+    Send SIGINT to the named running children, SIGKILL to those alive after ``timeout``.
+
+    The children signalled are appended to ``stopped``; return the names that needed
+    SIGKILL.
     """
     alive = [n for n in names if procs[n].poll() is None]
     stopped += alive
@@ -231,6 +240,9 @@ def launch(scenario: str = 'ros', overrides: list[str] | None = None, duration: 
         'lockstep' or 'realtime'.
     record : bool
         Also start the recorder (writes ``<logdir>/run``).
+    ground_truth : bool
+        The sim also publishes ground truth on ``/sim_robot/ground_truth/*`` (never seen by a
+        controller); the recorder, if started, records it.
     timeout : float, optional
         Wall-clock limit of the whole run [s]; default 60 s + 20 x duration.
     stop_timeout : float
@@ -243,6 +255,9 @@ def launch(scenario: str = 'ros', overrides: list[str] | None = None, duration: 
     priority : int
         Realtime mode only: SCHED_FIFO priority of sim_robot, controller and reference (the
         recorder 10 below; 0: normal scheduling; the nodes' ``realtime_priority``).
+    python : str
+        The Python interpreter every node runs with (``python -m robot_vib_ctrl.ros.<node>``);
+        default the current one (``sys.executable``).
     progress : callable, optional
         ``progress(t_sim, duration)``, called while the run goes on with the simulation time
         of the sim's latest progress line (one per simulated second).
@@ -327,8 +342,10 @@ def exit_text(code: int | None) -> str:
 
 def failure_report(res: LaunchResult) -> str:
     """
-    What went wrong in a launch, for a person: the node(s) that died or failed with their
-    exit status and last log lines, the robot's mode and faults, and the run file.
+    Describe what went wrong in a launch, for a person.
+
+    The report names the node(s) that died or failed with their exit status and last log
+    lines, the robot's mode and faults, and the run file.
     """
     lines = ['', 'the run did not complete:']
     if res.timed_out:

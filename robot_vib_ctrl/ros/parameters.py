@@ -1,8 +1,9 @@
 """
-A scenario section as ROS parameters, from the core's schema (:mod:`robot_vib_ctrl.core.schema`):
-declared with descriptors, loadable with ``--ros-args --params-file config/<scenario>.yaml``
-(the scenario files are in the ``node: ros__parameters:`` form, nested keys become dotted names
-such as ``rbf.nodes``).
+A scenario section as ROS parameters, from the core's schema.
+
+The schema is :mod:`robot_vib_ctrl.core.schema`.  The parameters are declared with descriptors,
+loadable with ``--ros-args --params-file config/<scenario>.yaml`` (the scenario files are in
+the ``node: ros__parameters:`` form, nested keys become dotted names such as ``rbf.nodes``).
 
 Precedence, lowest first: the ``scenario`` file, its ``overrides`` strings, then the node's ROS
 parameter overrides (``--params-file``, ``-p``).  Every key of the section's schema is declared,
@@ -35,8 +36,10 @@ _ROS_TYPE = {'float': 'double', 'int': 'integer', 'bool': 'bool', 'str': 'string
 
 def _ros_range(spec: Param) -> tuple[float, float] | None:
     """
-    The descriptor range of a number: inclusive in ROS, so a strict bound moves to the
-    next representable number (``> 0`` refuses 0 in ``ros2 param set`` too).
+    Return the descriptor range of a number.
+
+    The range is inclusive in ROS, so a strict bound moves to the next representable number
+    (``> 0`` refuses 0 in ``ros2 param set`` too).
     """
     if spec.low is None and spec.high is None:
         return None
@@ -49,7 +52,7 @@ def _ros_range(spec: Param) -> tuple[float, float] | None:
 
 
 def _ros_value(value, spec: Param):
-    """A scenario value as ROS types it (YAML ``3`` for a double is 3.0)."""
+    """Return a scenario value as ROS types it (YAML ``3`` for a double is 3.0)."""
     if spec.type in ('float', 'floats', 'str|floats') and not isinstance(value, (str, bool)):
         if isinstance(value, (list, tuple)):
             return [float(v) for v in value]
@@ -60,7 +63,7 @@ def _ros_value(value, spec: Param):
 
 
 def schema_descriptor(section: str, key: str, spec: Param):
-    """The ParameterDescriptor of one schema entry."""
+    """Return the ParameterDescriptor of one schema entry."""
     dynamic = spec.type not in _TYPES
     rng = _ros_range(spec) if spec.type in ('float', 'floats', 'int') else None
     d = descriptor(spec.describe(), read_only=not spec.writable,
@@ -75,8 +78,10 @@ def schema_descriptor(section: str, key: str, spec: Param):
 
 def _refusal(node, where: str, key: str, spec: Param, exc: Exception) -> str:
     """
-    The one line for a ROS override the declaration refused: the schema's own message
-    (range, choices) where it has one, else the type ROS expected.
+    Return the one line for a ROS override the declaration refused.
+
+    The line is the schema's own message (range, choices) where it has one, else the type ROS
+    expected.
     """
     given = given_overrides(node).get(key)
     try:
@@ -154,9 +159,11 @@ class SectionParameters:
 
 def private_overrides(node, section: Mapping[str, Any]) -> dict[str, Any]:
     """
-    The ``sim_robot`` section with the node's ROS overrides (``--params-file``, ``-p``) of its
-    keys applied WITHOUT declaring anything: its configuration is the hidden black box and
-    must not show in ``ros2 param``.  The result is checked against the schema.
+    Return the ``sim_robot`` section with the node's ROS overrides of its keys applied.
+
+    The overrides (``--params-file``, ``-p``) are applied WITHOUT declaring anything: its
+    configuration is the hidden black box and must not show in ``ros2 param``.  The result is
+    checked against the schema.
     """
     table = TABLES['sim_robot']
     taken = {name: v for name, v in given_overrides(node).items() if name in table}

@@ -64,7 +64,7 @@ RECORDER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=RECORDER_DEPTH,
 
 
 def message_class(msgtype: str):
-    """The Python class of a type name such as 'sensor_msgs/msg/JointState'."""
+    """Return the Python class of a type name such as 'sensor_msgs/msg/JointState'."""
     package, kind, name = msgtype.split('/')
     return getattr(importlib.import_module(f'{package}.{kind}'), name)
 
@@ -77,8 +77,10 @@ def cdr_stamp_ns(data: bytes) -> int:
 
 def tick_stats_time_ns(data: bytes) -> int:
     """
-    Log time [ns] of a serialized ``/sim_robot/tick_stats`` batch: the simulation time of
-    its last tick (the last value of segment ``t``).  ValueError if it has no such value.
+    Return the log time [ns] of a serialized ``/sim_robot/tick_stats`` batch.
+
+    The log time is the simulation time of its last tick (the last value of segment ``t``).
+    Raise ValueError if it has no such value.
     """
     try:
         msg = deserialize_message(data, Float64MultiArray)   # ~1 per 100 ticks: cheap
@@ -217,8 +219,10 @@ class RecorderNode(PackageNode):
 
     def _check_gap(self, ns: int) -> None:
         """
+        Count and log the joint states lost on the way (a starved recorder).
+
         Ticks are k T: a jump of the joint-state stamp by more than one period (the first
-        spacing) means joint states were lost on the way (a starved recorder).
+        spacing) means joint states were lost on the way.
         """
         stamps = self._js_stamps
         if len(stamps) < 2:
@@ -268,8 +272,10 @@ class RecorderNode(PackageNode):
 
     def _run_metadata(self) -> dict:
         """
-        The run's configuration as offline run files hold it (parameters ``scenario``,
-        ``overrides``; none recorded when ``scenario`` is empty).
+        Return the run's configuration as offline run files hold it.
+
+        It comes from the node's parameters ``scenario`` and ``overrides``; none is recorded
+        when ``scenario`` is empty.
         """
         name = self.declare_parameter('scenario', '', descriptor(
             'scenario the run was started with, stored in the run file (empty: none)',
@@ -287,7 +293,11 @@ class RecorderNode(PackageNode):
 
     # ------------------------------------------------------------------------------ close
     def on_exit(self) -> None:
-        """Stopped (signal or done): take what DDS already delivered, then close the file."""
+        """
+        Take what DDS already delivered, then close the file.
+
+        Called once stopped (signal or done).
+        """
         for topic, sub in list(self._subs.items()):
             while True:
                 info = sub.handle.take_message(sub.msg_type, sub.raw)

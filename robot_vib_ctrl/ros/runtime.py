@@ -66,7 +66,7 @@ class NodeError(RuntimeError):
 
 def given_overrides(node) -> dict[str, Any]:
     """
-    The node's ROS parameter overrides (``--params-file``, ``-p``), name -> value.
+    Return the node's ROS parameter overrides (``--params-file``, ``-p``), name -> value.
 
     rclpy has no public accessor for the overrides a node was started with; it keeps them in
     ``Node._parameter_overrides`` (name -> Parameter).  This is the one place that reads it.
@@ -76,8 +76,10 @@ def given_overrides(node) -> dict[str, Any]:
 
 def refuse_unknown_overrides(node, extra=()) -> None:
     """
-    NodeError naming the first ``-p``/``--params-file`` parameter the node does not have
-    (nor takes privately, ``extra``), with the nearest valid name: rclpy ignores them.
+    Refuse ``-p``/``--params-file`` parameters the node does not have: rclpy ignores them.
+
+    Raise NodeError naming the first parameter the node does not have (nor takes privately,
+    ``extra``), with the nearest valid name.
     """
     known = set(node.get_parameters_by_prefix('')) | set(extra)
     for name in sorted(given_overrides(node)):
@@ -91,7 +93,7 @@ def descriptor(description: str, *, read_only: bool = False, type_: int | None =
                float_range: tuple[float, float] | None = None,
                int_range: tuple[int, int] | None = None,
                constraints: str = '') -> ParameterDescriptor:
-    """A ParameterDescriptor with the common fields."""
+    """Return a ParameterDescriptor with the common fields."""
     d = ParameterDescriptor(description=description, read_only=read_only,
                             additional_constraints=constraints)
     if type_ is not None:
@@ -124,6 +126,8 @@ class PackageNode(Node):
 
     def apply_priority(self) -> None:
         """
+        Declare ``realtime_priority`` and, if it is > 0, run every thread at SCHED_FIFO.
+
         Parameter ``realtime_priority`` > 0: every thread of the process (the executor thread
         started later inherits it, the DDS threads already exist) runs SCHED_FIFO at that
         priority, as ros2_control's controller manager does.  Needs CAP_SYS_NICE (root, or an
@@ -147,15 +151,19 @@ class PackageNode(Node):
 
     def create_wall_timer(self, timer_period_sec, callback):
         """
-        A timer on the steady wall clock (rclcpp's name): start gates, watchdogs and
-        realtime ticks must not stand still with simulation time (``use_sim_time``).
+        Create a timer on the steady wall clock (rclcpp's name).
+
+        Start gates, watchdogs and realtime ticks must not stand still with simulation time
+        (``use_sim_time``).
         """
         return self.create_timer(timer_period_sec, callback, clock=self._wall_clock)
 
     def on_exit(self) -> None:
         """
+        Say the node's last words, such as a zero command or a stats file.
+
         Called by :func:`run` once the executor has stopped, before the node is destroyed
-        (after a signal too): last words such as a zero command or a stats file.
+        (after a signal too).
         """
 
     def finish(self, code: int = 0) -> None:
@@ -201,8 +209,10 @@ class PackageNode(Node):
 
 def make_executor(node: PackageNode):
     """
-    The executor a node spins on: :class:`~robot_vib_ctrl.ros.executor.LeanExecutor`
-    (``bench/node.py`` swaps it, for comparisons).
+    Return the executor a node spins on.
+
+    It is a :class:`~robot_vib_ctrl.ros.executor.LeanExecutor` (``bench/node.py`` swaps it,
+    for comparisons).
     """
     from .executor import LeanExecutor
     return LeanExecutor(batch_period=getattr(node, 'batch_period', None))
@@ -215,7 +225,7 @@ def spin_executor(executor, node: PackageNode) -> None:
 
 def run(make_node: Callable[[], PackageNode], args: list[str] | None = None) -> int:
     """
-    The Jazzy ``main()`` pattern with owned signal handling; returns the exit status.
+    Run the Jazzy ``main()`` pattern with owned signal handling; return the exit status.
 
     ``make_node`` is called after ``rclpy.init``.  The executor spins (no timeout, so no
     per-wait timer) in a worker thread; the main thread only waits for a signal or for

@@ -1,6 +1,7 @@
 """
-Node ``sim_robot``: the black-box arm (:class:`robot_vib_ctrl.core.robot_interface.RobotInterface`)
-on ROS 2.
+Node ``sim_robot``: the black-box arm on ROS 2.
+
+The arm is :class:`robot_vib_ctrl.core.robot_interface.RobotInterface`.
 
 Publishes ``/clock``, ``/joint_states`` and ``/ee_position`` stamped with simulation time,
 subscribes ``/forward_velocity_controller/commands`` (joint velocities in the order of the
@@ -214,7 +215,7 @@ class SimRobotNode(PackageNode):
 
     # ------------------------------------------------------------------------- start gate
     def _missing_peers(self) -> list[str]:
-        """What tick 0 still waits for (empty: go)."""
+        """Return what tick 0 still waits for (empty: go)."""
         missing = []
         if self.mode == 'lockstep' and self._sub_cmd.get_publisher_count() < 1:
             missing.append(f'a publisher on {T.COMMANDS}')
@@ -294,9 +295,11 @@ class SimRobotNode(PackageNode):
 
     def _mode_writer(self) -> None:
         """
-        Publishes the robot mode off the control thread: a write to a rarely used topic
-        can block in Fast DDS's shared-memory port health check (up to its 1 s timeout,
-        eProsima/Fast-DDS#6535), which must not hold up the ticks, least of all a stop.
+        Publish the robot mode off the control thread.
+
+        A write to a rarely used topic can block in Fast DDS's shared-memory port health check
+        (up to its 1 s timeout, eProsima/Fast-DDS#6535), which must not hold up the ticks, least
+        of all a stop.
         """
         while True:
             mode = self._modes.get()
@@ -322,6 +325,8 @@ class SimRobotNode(PackageNode):
 
     def _pipeline(self) -> None:
         """
+        Integrate the period of the tick just published while the controller computes.
+
         Lockstep with ``delay_periods: 1``: the command of the period that starts at the tick
         just published, u_{k-1}, is known as soon as tick k is out, so integrate it now, while
         the controller computes u_k; u_k then only has to be accepted and tick k+1 published.
@@ -385,8 +390,10 @@ class SimRobotNode(PackageNode):
 
     def _start_freerun(self) -> None:
         """
-        Lockstep without a controller: the robot ticks on the wall clock (it must move:
-        the stop ramp, then the brakes) until a reset.
+        Let the robot tick on the wall clock until a reset.
+
+        Lockstep without a controller: the robot ticks on the wall clock (it must move: the
+        stop ramp, then the brakes) until a reset.
         """
         self._awaiting = False
         self.get_logger().warn('no controller answers the ticks: the robot ticks on the wall '
@@ -419,9 +426,10 @@ class SimRobotNode(PackageNode):
 
     def _publish_tick_stats(self, final: bool = False) -> None:
         """
-        Realtime: the measured ticks not sent yet as one labelled message on TICK_STATS
-        (:class:`~robot_vib_ctrl.core.tick_stats.TickStats`).  Built only when someone
-        subscribes (as /clock); otherwise these ticks are skipped.
+        Publish the measured ticks not sent yet as one labelled message on TICK_STATS.
+
+        Realtime only (:class:`~robot_vib_ctrl.core.tick_stats.TickStats`).  Built only when
+        someone subscribes (as /clock); otherwise these ticks are skipped.
         """
         segments = self._robot.tick_stats.batch(final=final)
         if self._pub_tick_stats is None or segments is None:
@@ -453,7 +461,7 @@ class SimRobotNode(PackageNode):
 
     # ------------------------------------------------------------------------ end of run
     def stats(self) -> dict:
-        """Timing statistics and counters (also the ``stats_file``)."""
+        """Return timing statistics and counters (also the ``stats_file``)."""
         wall = time.perf_counter() - self._t_start if self._t_start is not None else 0.0
         sim = self._robot.tick * self.period
         out = {'mode': self.mode, 'realtime_priority': self.priority,
