@@ -58,12 +58,13 @@ def main():
         rob, ctrl = SimRobot(sc['sim_robot']), make_controller(sc['controller'])
         m, c = rob.measure(), ctrl.initial_state()
         xd, xdd = np.array([0.3, 0.2, 0.4]), np.zeros(3)
-        t_ctrl = per_call(lambda: ctrl.evaluate(m.q, m.qd, m.x, xd, xdd, c))
+        t_ctrl = per_call(lambda ctrl=ctrl, m=m, xd=xd, xdd=xdd, c=c:
+                          ctrl.evaluate(m.q, m.qd, m.x, xd, xdd, c))
         h = rob.physics_dt
         rob.plant.factor_W(rob.y[:5], h)
         u = np.zeros(5)
-        t_step = per_call(lambda: rob.plant.step(0.0, rob.y, u, h))
-        t_W = per_call(lambda: rob.plant.factor_W(rob.y[:5], h))
+        t_step = per_call(lambda rob=rob, u=u, h=h: rob.plant.step(0.0, rob.y, u, h))
+        t_W = per_call(lambda rob=rob, h=h: rob.plant.factor_W(rob.y[:5], h))
         print(f'{cfg}: controller evaluation {t_ctrl * 1e6:.1f} us, physics step (ROS2, 2 stages) '
               f'{t_step * 1e6:.1f} us, forming W {t_W * 1e6:.1f} us')
 

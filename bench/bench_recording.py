@@ -87,7 +87,7 @@ def bench_encode(stamps, s):
     print('encode (ndarray rows as input):')
     tick_cost = 0.0
     for name, encode in cases.items():
-        cost = best_time(lambda: [encode(i) for i in range(TICKS)]) / TICKS * 1e6
+        cost = best_time(lambda encode=encode: [encode(i) for i in range(TICKS)]) / TICKS * 1e6
         tick_cost += per_tick[name] * cost
         print(f'  {name:34s} {cost:6.2f} us/msg')
     label = 'mean over the 7 messages of a tick'
@@ -133,7 +133,8 @@ def bench_mcap_writer(stamps, encoded, directory):
     path = Path(directory, 'raw.mcap')
     for compression in (CompressionType.NONE, CompressionType.LZ4, CompressionType.ZSTD):
         elapsed = best_time(
-            lambda: write_raw_mcap(path, compression, stamps.tolist(), payloads))
+            lambda compression=compression:
+                write_raw_mcap(path, compression, stamps.tolist(), payloads))
         print(f'  {compression.name:5s} {elapsed / (7 * TICKS) * 1e6:6.2f} us/msg, '
               f'{os.path.getsize(path) / 1e6:5.1f} MB')
 
@@ -145,7 +146,7 @@ def bench_read(path):
             ('/joint_states only', {'topics': ['/joint_states']}),
             ('all topics, 5 s window', {'start_ns': T0_NS + 10 * 10**9,
                                         'end_ns': T0_NS + 15 * 10**9})]:
-        elapsed = best_time(lambda: read_run(path, **kwargs))
+        elapsed = best_time(lambda kwargs=kwargs: read_run(path, **kwargs))
         count = sum(len(data) for data in read_run(path, **kwargs).topics.values())
         print(f'read_run {label:24s} {count / elapsed:10.0f} msgs/s '
               f'({count} msgs in {elapsed:.3f} s)')

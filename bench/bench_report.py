@@ -1,6 +1,7 @@
 """
-Analysis speed: a full report (metrics + all figures) of a 25 s run recorded at 1 kHz, and
-the read throughput of the run file.
+Analysis speed: a full report of a 25 s run, and the read throughput of the run file.
+
+The full report is the metrics and all figures; the run is recorded at 1 kHz.
 
     python bench/bench_report.py [--run DIR]      # default: records the 25 s "ros" run first
 """

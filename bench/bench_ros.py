@@ -1,6 +1,8 @@
 """
-ROS 2 loop figures: lockstep real-time factor, realtime freshness/command age/tick jitter, and
-CPU per node.  Prints figures, asserts nothing.
+ROS 2 loop figures: lockstep and realtime loop timing, and CPU per node.
+
+The figures are the lockstep real-time factor, the realtime freshness/command age/tick
+jitter, and CPU per node.  Prints figures, asserts nothing.
 
     ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST python bench/bench_ros.py [--duration 3]
         [--domain-id 190] [--rates 1000 500] [--quick] [--priority 40] [--record]
@@ -43,8 +45,10 @@ def cpu_seconds(pid: int) -> float | None:
 
 def node_command(name: str, executor: str = 'lean', profile: str | None = None) -> list:
     """
-    How to start a node: ``python -m robot_vib_ctrl.ros.<name>_node``, or through
-    bench/node.py for another executor or a profile.
+    Return the command that starts a node.
+
+    That is ``python -m robot_vib_ctrl.ros.<name>_node``, or through bench/node.py for
+    another executor or a profile.
     """
     if executor == 'lean' and not profile:
         return [sys.executable, '-m', f'robot_vib_ctrl.ros.{name}_node']
@@ -56,8 +60,9 @@ def run_loop(mode: str, rate: float, reference: str, duration: float, domain: in
              priority: int = 0, timeout: float = 120.0, record: bool = False,
              executor: str = 'lean', profile: str | None = None) -> dict:
     """
-    One run of sim_robot + controller (+ reference, + recorder); the sim's stats and CPU
-    per node.
+    Run sim_robot + controller (+ reference, + recorder) once.
+
+    Return the sim's stats and CPU per node.
     """
     with tempfile.TemporaryDirectory(prefix='bench_ros_') as tmp:
         d = Path(tmp)

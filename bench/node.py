@@ -1,5 +1,7 @@
 """
-Run one node of the package the way a benchmark needs it, without touching production code:
+Run one node of the package the way a benchmark needs it, without touching production code.
+
+Usage:
 
     python bench/node.py [--executor rclpy] [--profile DIR] <node> [--ros-args ...]
 

@@ -20,14 +20,14 @@ if str(ROOT) not in sys.path:
 
 @pytest.fixture(scope='session')
 def paper():
-    """The shipped literal paper scenario."""
+    """Return the shipped literal paper scenario."""
     from robot_vib_ctrl.core.scenario import load_scenario
     return load_scenario('paper')
 
 
 @pytest.fixture(scope='session')
 def robot(paper):
-    """The true arm of Table 1."""
+    """Return the true arm of Table 1."""
     from robot_vib_ctrl.core.params import section
     from robot_vib_ctrl.core.robot import Robot, RobotDescription
     return Robot(RobotDescription.from_mapping(section(paper['sim_robot'], 'robot')))
@@ -35,5 +35,5 @@ def robot(paper):
 
 @pytest.fixture
 def rng():
-    """A fixed generator: tests are deterministic."""
+    """Return a fixed generator: tests are deterministic."""
     return np.random.default_rng(12345)

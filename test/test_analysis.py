@@ -21,8 +21,10 @@ JOINTS = ['joint1', 'joint2', 'joint3', 'joint4', 'joint5']
 
 def tick_stats(ticks=250, period=0.01):
     """
-    Per-tick statistics of a realtime run from t = 0.5 s: every 5th tick is stale (command
-    age 11 ms instead of 1 ms), every 50th comes 2.5 T after the previous one.
+    Return per-tick statistics of a realtime run from t = 0.5 s.
+
+    Every 5th tick is stale (command age 11 ms instead of 1 ms), every 50th comes 2.5 T after
+    the previous one.
     """
     i = np.arange(ticks)
     fresh = (i % 5 != 4).astype(float)
@@ -45,6 +47,8 @@ def write_tick_stats(w, stats, batch):
 def synthetic_run(path, *, ground_truth=True, estimates=True, varrho2=0.5, T_end=14.0, dt=0.01,
                   extra=None):
     """
+    Write a synthetic run to ``path`` and return ``path``.
+
     A run with x~ = 0.1 exp(-t) on x, 1e-3 on z, and qd_c = a ramp of slope 1 rad/s^2;
     ``extra(writer)`` writes more.
     """

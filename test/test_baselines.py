@@ -1,6 +1,8 @@
 """
-Baseline [15] (robot_vib_ctrl.core.wang2020): equations (B1)-(B8), Lyapunov identity,
-configuration, and the closed loop of config/compare15.yaml (docs/model.md, "Baseline [15]").
+Baseline [15] (robot_vib_ctrl.core.wang2020): equations, Lyapunov identity, closed loop.
+
+Equations (B1)-(B8), Lyapunov identity, configuration, and the closed loop of
+config/compare15.yaml (docs/model.md, "Baseline [15]").
 """
 
 import numpy as np
@@ -111,6 +113,8 @@ def test_command_and_update_laws_match_equations(rng):
 
 def test_lyapunov_derivative_is_minus_s_KP_s(compare15, true_robot, rng):
     """
+    Check that V' = -s^T K_P s exactly, at any state.
+
     The design argument of docs/model.md: with the PI (30) (K_P = k_P I, K_I diagonal) and the
     law (B1)-(B8), V = s^T M s / 2 + kappa a~^T Gamma_d^-1 a~ / 2 + w~^T K_P Lambda_I^-1 w~ / 2
     has V' = -s^T K_P s exactly, at any state (all joints active, hidden offset delta).

@@ -69,7 +69,7 @@ def test_joint_state_encoder_matches_decoders(names, counts, frame_id, stamp_ns)
         check_stamp(msg.header, stamp_ns)
         assert msg.header.frame_id == frame_id
         assert list(msg.name) == names
-        for field, expected in zip(('position', 'velocity', 'effort'), values):
+        for field, expected in zip(('position', 'velocity', 'effort'), values, strict=True):
             np.testing.assert_array_equal(np.asarray(getattr(msg, field), float), expected)
     check_bytes_canonical(JOINT_STATE, data, msg)
 

@@ -104,6 +104,8 @@ def _record_boundaries(data: bytes) -> list[tuple[int, int, int]]:
 
 def test_recover_never_fails_at_any_truncation_and_keeps_every_complete_chunk(tmp_path):
     """
+    Check that recover never fails at any truncation and keeps every complete chunk.
+
     Truncation at every record boundary (and one byte either side) and at random offsets:
     a RunFileError when not even the header is left, else a run holding a prefix of the
     messages that includes every chunk completed before the cut.  Nothing is left behind.
@@ -146,7 +148,7 @@ def test_recover_never_fails_at_any_truncation_and_keeps_every_complete_chunk(tm
         counts[cut] = rep.messages
         assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith('.')) == []
     cuts = sorted(counts)
-    assert all(counts[a] <= counts[b] for a, b in zip(cuts, cuts[1:]))    # monotone
+    assert all(counts[a] <= counts[b] for a, b in zip(cuts, cuts[1:], strict=False))    # monotone
     for start, end in chunks:                        # a completed chunk is always kept
         before = max((c for c in cuts if c <= start), default=None)
         if before is not None and end in counts:

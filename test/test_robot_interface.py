@@ -1,7 +1,9 @@
 """
-The black-box robot's firmware in the core (robot_vib_ctrl.core.robot_interface): limits that
-act offline, a protective stop that holds the arm on its brakes, a reset without a jump, the
-measured effort, and the realtime tick statistics.  No DDS: the ROS tests drive the same object.
+The black-box robot's firmware in the core (robot_vib_ctrl.core.robot_interface).
+
+Limits that act offline, a protective stop that holds the arm on its brakes, a reset without a
+jump, the measured effort, and the realtime tick statistics.  No DDS: the ROS tests drive the
+same object.
 """
 
 import numpy as np
@@ -45,7 +47,7 @@ class Commands:
 
 
 def _arrays(record):
-    t, q, qd, state = zip(*record)
+    t, q, qd, state = zip(*record, strict=True)
     return np.array(t), np.array(q), np.array(qd), list(state)
 
 
@@ -84,6 +86,8 @@ def test_a_period_that_is_no_multiple_of_the_physics_step_is_refused():
 @pytest.mark.parametrize('stop', ['silence', 'non_finite'])
 def test_the_protective_stop_holds_the_arm_where_it_stopped(stop):
     """
+    Check that the protective stop holds the arm where it stopped.
+
     The failing case of issue 8: the arm is moved away from its initial pose (joint 2 lifted
     at 0.5 rad/s, joint 3 at -0.3 rad/s for 1 s), then the commands stop.  Without brakes the
     PI loop (30) with a frozen q_c let it fall ~3 rad at up to 2.6 rad/s.
@@ -162,15 +166,17 @@ def test_a_weak_brake_slips_under_gravity_and_a_moving_joint_slides_to_rest():
     brakes = Brakes(torque)
     brakes.engage(np.array([0.0, 1.0, 0.0, 0.0, 0.0]))
     q, qd = m0.q, np.array([0.0, 1.0, 0.0, 0.0, 0.0])
-    for k in range(100):
+    for _k in range(100):
         q, qd = brakes.step(robot.sim.robot, robot.sim.gamma, np.zeros(3), q, qd, 5e-4)
         if not qd.any():
             break
-    assert not qd.any() and brakes.locked.all() and k < 50     # at rest within 25 ms
+    assert not qd.any() and brakes.locked.all() and _k < 50    # at rest within 25 ms
 
 
 def test_effort_is_a_sensor_reading_not_the_hidden_torque():
     """
+    Check that the effort is a sensor reading, not the hidden torque.
+
     The least-squares fit of issue 8 on 5 s of public data: with the exact torque it
     recovers K_d = K_i = 10 to 1e-14 N m; the sensor leaves the residual at its noise.
     """
@@ -187,7 +193,7 @@ def test_effort_is_a_sensor_reading_not_the_hidden_torque():
         robot.accept(u, m.t)
         robot.step_period()
         Q, held = Q + T * u, u                  # what the user sent: q_c = q_c(0) + int u
-    q, qd, u_held, Q, effort, tau = (np.array(v)[1:] for v in zip(*rows))
+    q, qd, u_held, Q, effort, tau = (np.array(v)[1:] for v in zip(*rows, strict=True))
     noise = robot.sim.effort_sensor.noise_std
     for j in range(4):
         A = np.column_stack([u_held[:, j] - qd[:, j], Q[:, j] - q[:, j], np.ones(N - 1)])
@@ -208,6 +214,8 @@ def test_effort_is_a_sensor_reading_not_the_hidden_torque():
 
 def test_delay_queue_gives_the_same_numbers_in_either_call_order():
     """
+    Check that the delay queue gives the same numbers in either call order.
+
     Delay 1: the period's command is known before the new one arrives, so the node may
     integrate first (pipelining); both orders hold u_{k-1} in period k.
     """
@@ -271,9 +279,11 @@ def test_watchdog_changes_at_runtime_are_guarded():
 
 def test_offline_reset_is_the_operators_request_at_a_tick():
     """
-    simulate(resets=...) is /sim_robot/reset at a tick: a strict velocity limit below the
-    controller's 1.5 rad/s stops the robot at once, the brakes hold, the reset clears the
-    fault, and the next command (1.5 rad/s again) stops it again.
+    Check that simulate(resets=...) is /sim_robot/reset at a tick.
+
+    A strict velocity limit below the controller's 1.5 rad/s stops the robot at once, the
+    brakes hold, the reset clears the fault, and the next command (1.5 rad/s again) stops it
+    again.
     """
     sc = load_scenario('ros', ['run.duration=1.0', 'sim_robot.limits.policy=strict',
                                'sim_robot.limits.velocity=1.4'])

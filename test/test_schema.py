@@ -74,8 +74,9 @@ def test_defaults_are_what_the_core_uses():
 
 def _functions_citing(module, tag: str):
     """
-    The functions of ``module`` (numba-compiled ones by their Python source) whose
-    docstring cites ``tag``.
+    Return the functions of ``module`` whose docstring cites ``tag``.
+
+    Numba-compiled functions are taken by their Python source.
     """
     fns = (getattr(obj, 'py_func', obj) for obj in vars(module).values())
     return [fn for fn in fns if inspect.isfunction(fn) and fn.__module__ == module.__name__
@@ -84,6 +85,8 @@ def _functions_citing(module, tag: str):
 
 def test_equation_tags_of_the_schema_are_those_of_the_functions():
     """
+    Check that the equation tags of the schema are those of the functions.
+
     Every equation a parameter's description cites is cited by a function of the core that
     takes that parameter (by its argument name), and the tags in the description are the
     schema's ``eq``: the description a user reads in ``ros2 param describe`` is right.

@@ -1,7 +1,9 @@
 """
-Structure rules, held by import-linter (contracts in setup.cfg): the layers import only
-downwards (cli > analysis > ros | offline > recording > topics > core > metrics | stamps |
-progress), with no cycle between them, and nothing outside ``robot_vib_ctrl.ros`` imports ROS.
+Structure rules, held by import-linter (contracts in setup.cfg).
+
+The layers import only downwards (cli > analysis > ros | offline > recording > topics > core >
+metrics | stamps | progress), with no cycle between them, and nothing outside
+``robot_vib_ctrl.ros`` imports ROS.
 """
 
 from pathlib import Path

@@ -22,22 +22,23 @@ _offset = os.getpid() % DOMAIN_SPAN
 
 
 def next_domain_id() -> int:
-    """A ROS_DOMAIN_ID not used before in this session (120..199)."""
+    """Return a ROS_DOMAIN_ID not used before in this session (120..199)."""
     return DOMAIN_BASE + (_offset + next(_counter)) % DOMAIN_SPAN
 
 
 @pytest.fixture
 def ros_domain_id() -> int:
-    """The test's own ROS_DOMAIN_ID."""
+    """Return the test's own ROS_DOMAIN_ID."""
     return next_domain_id()
 
 
 @pytest.fixture
 def make_context(ros_domain_id):
     """
-    ``make_context(args=None)``: an rclpy context of the test's own, on the test's domain
-    (``args``: command-line arguments such as ``['--ros-args', '--params-file', f]``); every
-    context is shut down at teardown.
+    Yield ``make_context(args=None)``, which makes an rclpy context on the test's domain.
+
+    Each context is the test's own (``args``: command-line arguments such as
+    ``['--ros-args', '--params-file', f]``); every context is shut down at teardown.
     """
     import rclpy
     from rclpy.signals import SignalHandlerOptions
@@ -56,7 +57,7 @@ def make_context(ros_domain_id):
 
 @pytest.fixture
 def context(make_context):
-    """An rclpy context of the test's own, on the test's domain."""
+    """Return an rclpy context of the test's own, on the test's domain."""
     return make_context()
 
 
@@ -74,9 +75,10 @@ def launch_run():
 @pytest.fixture
 def node_process(tmp_path, ros_domain_id):
     """
-    ``node_process(name, *ros_args, log=None)`` starts ``python -m
-    robot_vib_ctrl.ros.<name>_node`` on the test's domain (log ``tmp_path/<log or name>.log``);
-    every process is stopped at teardown.
+    Yield ``node_process(name, *ros_args, log=None)``, which starts a node process.
+
+    It starts ``python -m robot_vib_ctrl.ros.<name>_node`` on the test's domain (log
+    ``tmp_path/<log or name>.log``); every process is stopped at teardown.
     """
     from robot_vib_ctrl.ros.launcher import node_env
     env = node_env(ros_domain_id, tmp_path)
@@ -129,8 +131,9 @@ class Probe:
 
     def wait_for(self, predicate, timeout: float, what: str, procs=()):
         """
-        Poll ``predicate()`` every 10 ms until true; fail after ``timeout`` s or when one
-        of ``procs`` has exited.
+        Poll ``predicate()`` every 10 ms until true.
+
+        Fail after ``timeout`` s or when one of ``procs`` has exited.
         """
         import time
         deadline = time.monotonic() + timeout
@@ -150,7 +153,7 @@ class Probe:
 
 @pytest.fixture
 def probe(ros_domain_id):
-    """A :class:`Probe` on the test's domain."""
+    """Yield a :class:`Probe` on the test's domain."""
     p = Probe(ros_domain_id)
     yield p
     p.close()

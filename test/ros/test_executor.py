@@ -1,4 +1,4 @@
-"""LeanExecutor: the callbacks rclpy's executor would run, with entities changing while it spins."""
+"""LeanExecutor: the callbacks rclpy's executor would run, with entities changing as it spins."""
 
 import threading
 import time

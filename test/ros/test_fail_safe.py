@@ -47,8 +47,10 @@ _STOP_AT = re.compile(r'\[([0-9.]+)\] \[sim_robot\]: robot mode DECELERATING: wa
 
 class Watch:
     """
-    What the probe sees of the robot: modes (with wall time), joint states, and (with
-    ``robot``) the tracking error from the joint positions; commands with ``commands``.
+    What the probe sees of the robot: modes, joint states, tracking error, commands.
+
+    Modes (with wall time), joint states, and (with ``robot``) the tracking error from the
+    joint positions; commands with ``commands``.
     """
 
     def __init__(self, probe, robot=False, commands=False):
@@ -269,7 +271,7 @@ def test_controller_ignores_bad_joint_states_and_stops_commanding_when_stale(
     good = 20
     for i in range(1, good + 1):
         state(k + i)
-        probe.wait_for(lambda: len(w.commands) >= primed + i, 10, 'one command per state',
+        probe.wait_for(lambda i=i: len(w.commands) >= primed + i, 10, 'one command per state',
                        [ctrl])
     good += primed
     k += 21
@@ -335,6 +337,8 @@ def test_one_controller_tracks_three_hidden_loops_in_lockstep(launch_run, tmp_pa
 def test_lockstep_watchdog_stops_on_the_wall_clock_and_reset_waits_for_a_command(
         node_process, probe, tmp_path):
     """
+    Check that a killed controller in lockstep leaves gap-free ticks and reset waits again.
+
     Lockstep (the physics of the next period is integrated ahead while the controller
     computes, docs/interfaces.md): a killed controller still gives a gap-free tick sequence
     through the stop, FAULT, and after reset the robot waits for a command again.
@@ -361,7 +365,7 @@ def test_lockstep_watchdog_stops_on_the_wall_clock_and_reset_waits_for_a_command
     ms = 1_000_000
 
     def gap_free() -> bool:
-        """The joint-state stamps so far are 0, 1, 2... ms: no gap, no repeat."""
+        """Return whether the joint-state stamps so far are 0, 1, 2... ms: no gap, no repeat."""
         t = np.array([cdr_stamp_ns(data) for data in list(stamps)])
         return np.array_equal(t, np.arange(len(t)) * ms)
     assert gap_free()

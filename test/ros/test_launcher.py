@@ -1,7 +1,9 @@
 """
-``robot_vib_ctrl ros`` when a node dies, as a user meets it: the report names the dead node, its
-exit status, the robot's fault, the run file and how to recover it; the run file keeps the
-robot mode and every tick-statistics batch the sim counted, up to its last one.
+``robot_vib_ctrl ros`` when a node dies, as a user meets it.
+
+The report names the dead node, its exit status, the robot's fault, the run file and how to
+recover it; the run file keeps the robot mode and every tick-statistics batch the sim counted,
+up to its last one.
 """
 
 import json

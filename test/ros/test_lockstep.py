@@ -40,7 +40,7 @@ def runs(launch_run, tmp_path_factory):
 
 @pytest.fixture(scope='module')
 def offline():
-    """The offline reference of the same scenario."""
+    """Return the offline reference of the same scenario."""
     from robot_vib_ctrl.core.closed_loop import simulate
     from robot_vib_ctrl.core.scenario import load_scenario
     return simulate(load_scenario('ros', [f'run.duration={DURATION}']))

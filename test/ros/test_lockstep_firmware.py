@@ -1,8 +1,9 @@
 """
-Lockstep over real DDS equals the offline sampled run when the robot's firmware acts: command
-limits that reshape every command (policy shape), and a strict-limit stop, the brakes holding
-the arm, an operator's reset and tracking again.  Both paths drive one core object
-(robot_vib_ctrl.core.robot_interface.RobotInterface).
+Lockstep over real DDS equals the offline sampled run when the robot's firmware acts.
+
+The firmware acts with command limits that reshape every command (policy shape), and with a
+strict-limit stop, the brakes holding the arm, an operator's reset and tracking again.  Both
+paths drive one core object (robot_vib_ctrl.core.robot_interface.RobotInterface).
 """
 
 from dataclasses import replace
@@ -46,8 +47,9 @@ def test_lockstep_with_acting_shape_limits_equals_offline(launch_run, tmp_path):
 
 class Spiked(AdaptiveNNController):
     """
-    The paper's controller, except that at ticks SPIKE it asks 2 rad/s of joint 2 (a
-    faulty command the strict limits must stop).  Counts its steps: one per tick.
+    The paper's controller, except that at ticks SPIKE it asks 2 rad/s of joint 2.
+
+    That is a faulty command the strict limits must stop.  Counts its steps: one per tick.
     """
 
     name = 'spiked'
@@ -70,6 +72,8 @@ class Spiked(AdaptiveNNController):
 def test_lockstep_stop_brakes_reset_and_tracking_again_equal_offline(node_process, probe,
                                                                      monkeypatch):
     """
+    Check that a stop, the brakes, a reset and tracking again over DDS equal the offline run.
+
     The test process is the controller (the core's, in lockstep): a faulty command at
     t = 0.6 s breaks the strict velocity limit, the robot ramps down and brakes; the
     controller keeps answering every tick (rejected: not running); at t = 1.2 s the operator
@@ -112,7 +116,7 @@ def test_lockstep_stop_brakes_reset_and_tracking_again_equal_offline(node_proces
     N = int(round(duration * 1000))
     for k in range(N + 1):
         ns, q, qd = ticks.get(timeout=30)
-        probe.wait_for(lambda: ns in ee, 10, f'/ee_position of tick {k}', [sim])
+        probe.wait_for(lambda ns=ns: ns in ee, 10, f'/ee_position of tick {k}', [sim])
         t = ns * 1e-9
         got.append((ns, q, qd))
         if k == round(t_reset * 1000):            # the operator, before the command of tick k
@@ -123,7 +127,7 @@ def test_lockstep_stop_brakes_reset_and_tracking_again_equal_offline(node_proces
         ev, c = ctrl.step(1e-3, q, qd, ee.pop(ns), *ref(t), c)
         pub.publish(cv.float64_array_msg(ev.qd_c))
     assert sim.wait(timeout=30) == 0
-    stamps, q, qd = (np.array(v) for v in zip(*got))
+    stamps, q, qd = (np.array(v) for v in zip(*got, strict=True))
     np.testing.assert_array_equal(stamps, np.arange(N + 1) * 1_000_000)
     assert np.max(np.abs(q - off.q)) <= 1e-9
     assert np.max(np.abs(qd - off.qd)) <= 1e-9

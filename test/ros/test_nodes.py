@@ -148,7 +148,7 @@ def test_controller_never_publishes_a_non_finite_command(context):
 
 @pytest.fixture
 def params_file_context(make_context):
-    """A context whose nodes get ``--ros-args --params-file config/paper.yaml``."""
+    """Return a context whose nodes get ``--ros-args --params-file config/paper.yaml``."""
     from robot_vib_ctrl.core.scenario import resolve_config
     return make_context(['--ros-args', '--params-file', str(resolve_config('paper'))])
 
@@ -230,8 +230,9 @@ def test_reference_runs_ahead_in_lockstep_and_takes_clicked_goals(context):
         assert stamps == [k * 1_000_000 for k in range(LOOKAHEAD + 2)]
     finally:
         ahead.destroy_node()
-    node = ReferenceNode(context=context, parameter_overrides=[Parameter('lookahead', value=1),
-                                                               Parameter('read_period', value=0.0)])
+    node = ReferenceNode(context=context,
+                         parameter_overrides=[Parameter('lookahead', value=1),
+                                              Parameter('read_period', value=0.0)])
     sent = []
     node._pub_x = SimpleNamespace(publish=lambda m: sent.append(
         (cv.stamp_ns(m.header.stamp), cv.point_xyz(m))))
@@ -244,9 +245,9 @@ def test_reference_runs_ahead_in_lockstep_and_takes_clicked_goals(context):
         assert [s for s, _ in sent] == [0, ms, 2 * ms]
         x1 = node._ref(1e-3)[0]
         np.testing.assert_allclose(sent[1][1], x1)
-        for bad, why in ((cv.point_msg(0, np.array([np.nan, 0, 0]), 'base_link'), 'finite'),
-                         (cv.point_msg(0, np.array([5.0, 0, 0.3]), 'base_link'), 'outside'),
-                         (cv.point_msg(0, np.array([0.3, 0, 0.3]), 'world'), 'frame')):
+        for bad, _why in ((cv.point_msg(0, np.array([np.nan, 0, 0]), 'base_link'), 'finite'),
+                          (cv.point_msg(0, np.array([5.0, 0, 0.3]), 'base_link'), 'outside'),
+                          (cv.point_msg(0, np.array([0.3, 0, 0.3]), 'world'), 'frame')):
             node._on_clicked(bad)
         assert node.refused == 3 and node._goal is None
         node._on_clicked(cv.point_msg(0, np.array([0.3, 0.1, 0.5]), ''))
@@ -283,8 +284,9 @@ def test_reference_follows_a_clock_that_goes_back(context):
     from types import SimpleNamespace
 
     from robot_vib_ctrl.ros.reference_node import ReferenceNode
-    node = ReferenceNode(context=context, parameter_overrides=[Parameter('lookahead', value=1),
-                                                               Parameter('read_period', value=0.0)])
+    node = ReferenceNode(context=context,
+                         parameter_overrides=[Parameter('lookahead', value=1),
+                                              Parameter('read_period', value=0.0)])
     sent = []
     node._pub_x = SimpleNamespace(publish=lambda m: sent.append(cv.stamp_ns(m.header.stamp)))
     node._pub_xd = SimpleNamespace(publish=lambda m: None)

@@ -1,6 +1,7 @@
 """
-Realtime mode over real DDS at 500 Hz: the sim free-runs on the wall clock (zero-order hold of
-the newest command), the controller answers every joint state, and it tracks.
+Realtime mode over real DDS at 500 Hz: the controller answers every joint state and tracks.
+
+The sim free-runs on the wall clock (zero-order hold of the newest command).
 
 The controller evaluates the reference itself (``reference: internal``): two processes in the
 loop, both SCHED_FIFO (``realtime_priority``, as the launcher sets in realtime mode and as

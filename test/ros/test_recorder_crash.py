@@ -62,8 +62,10 @@ def _rosbags_counts(run_dir):
 
 def _check_complete_run(run_dir):
     """
+    Check that ``run_dir`` is a closed, complete run; return read_run's counts.
+
     A closed run: indexed, metadata.yaml, counts equal everywhere, ticks from 0 without a
-    gap, unstamped messages at the stamps of their joint states.  Returns read_run's counts.
+    gap, unstamped messages at the stamps of their joint states.
     """
     meta = yaml.safe_load((run_dir / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     listed = {t['topic_metadata']['name']: t['message_count']

@@ -1,9 +1,11 @@
 """
-The protective stop holds the arm, over real DDS (issue 8's failing case): the arm is moved away
-from its initial pose by a publisher on the command topic, then the commands stop (silence, or
-a stream of NaN commands).  The robot ramps down, its brakes hold the stop pose under the base
-vibration, no joint ever exceeds its velocity limit, and a reset releases the hold without a
-jump at the first command.  (A SIGKILLed controller, realtime and lockstep: test_fail_safe.py.)
+The protective stop holds the arm, over real DDS (issue 8's failing case).
+
+The arm is moved away from its initial pose by a publisher on the command topic, then the
+commands stop (silence, or a stream of NaN commands).  The robot ramps down, its brakes hold
+the stop pose under the base vibration, no joint ever exceeds its velocity limit, and a reset
+releases the hold without a jump at the first command.  (A SIGKILLed controller, realtime and
+lockstep: test_fail_safe.py.)
 """
 
 import json
