@@ -22,7 +22,8 @@ import scipy.linalg
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from robot_vib_ctrl.core.closed_loop import make_controller, simulate  # noqa: E402
+from robot_vib_ctrl.core.closed_loop import simulate  # noqa: E402
+from robot_vib_ctrl.core.controllers import make_controller  # noqa: E402
 from robot_vib_ctrl.core.reference import make_reference  # noqa: E402
 from robot_vib_ctrl.core.scenario import load_scenario  # noqa: E402
 from robot_vib_ctrl.core.sim import SimRobot  # noqa: E402
@@ -35,8 +36,8 @@ def spectral_radii(config, overrides):
     rob, ctrl = SimRobot(sc['sim_robot']), make_controller(sc['controller'])
     m = rob.measure()
     x_des, xd_des = make_reference(sc['reference'])(0.0)
-    ctrl.evaluate(m.q, m.qd, m.x, x_des, xd_des, ctrl.initial_state())
-    K_v = ctrl.feedthrough()
+    K_v = ctrl.evaluate(m.q, m.qd, m.x, x_des, xd_des, ctrl.initial_state(),
+                        feedthrough=True).K_v
     A = np.linalg.solve(rob.robot.mass_matrix(m.q), rob.inner.linear_parts().dtau_du)
     n = len(m.q)
     out = {}

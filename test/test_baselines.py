@@ -10,7 +10,8 @@ import pinocchio as pin
 import pytest
 
 from robot_vib_ctrl.core import wang2020 as W
-from robot_vib_ctrl.core.closed_loop import make_controller, simulate
+from robot_vib_ctrl.core.closed_loop import simulate
+from robot_vib_ctrl.core.controllers import make_controller
 from robot_vib_ctrl.core.scenario import load_scenario
 from robot_vib_ctrl.core.sim import SimRobot
 
@@ -135,7 +136,7 @@ def test_lyapunov_derivative_is_minus_s_KP_s(compare15, true_robot, rng):
     c[sl['w_hat_I']] = 0.5 + rng.random(n)
     c[sl['q_c_hat']] = q + rng.normal(scale=0.1, size=n)
     delta = rng.normal(scale=0.1, size=n)           # hidden q_c = q_c_hat + delta
-    ev = ctrl.evaluate(q, qd, x, x_des, xd_des, c, xdd_des)
+    ev = ctrl.evaluate(q, qd, x, x_des, xd_des, c, xdd_des=xdd_des)
     u, s = ev.qd_c, ev.z
     q_c = c[sl['q_c_hat']] + delta
     tau = -k_P * (qd - u) - K_I * (q - q_c)                                        # (30)

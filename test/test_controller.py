@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from robot_vib_ctrl.core import adaptive as A
-from robot_vib_ctrl.core.closed_loop import make_controller
+from robot_vib_ctrl.core.controllers import make_controller
 from robot_vib_ctrl.core.scenario import load_scenario
 from robot_vib_ctrl.core.sim import SimRobot
 
@@ -47,8 +47,9 @@ def test_feedthrough_is_d_qdc_d_qd(setup):
     c = ctrl.initial_state()
     x_des, xd_des = np.array([0.3, 0.2, 0.4]), np.array([0.0, 0.025, 0.05])
     qd = np.array([0.1, -0.2, 0.3, 0.05, 0.01])
-    ctrl.evaluate(m.q, qd, m.x, x_des, xd_des, c)
-    K_v = ctrl.feedthrough().copy()
+    ev = ctrl.evaluate(m.q, qd, m.x, x_des, xd_des, c, feedthrough=True)
+    K_v = ev.K_v
+    assert ctrl.evaluate(m.q, qd, m.x, x_des, xd_des, c).K_v is None     # only when asked
     eps = 1e-7
     fd = np.column_stack([
         (ctrl.evaluate(m.q, qd + eps * e, m.x, x_des, xd_des, c).qd_c

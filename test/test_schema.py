@@ -6,7 +6,15 @@ import re
 import numpy as np
 import pytest
 
-from robot_vib_ctrl.core import adaptive, closed_loop, rbf, schema, wang2020
+from robot_vib_ctrl.core import (
+    adaptive,
+    closed_loop,
+    controller_base,
+    controllers,
+    rbf,
+    schema,
+    wang2020,
+)
 from robot_vib_ctrl.core.scenario import load_scenario, resolve_config
 
 
@@ -47,13 +55,13 @@ def test_every_shipped_scenario_fits_the_schema():
 
 
 def test_the_controller_types_are_the_registry():
-    assert set(schema.CONTROLLER['type'].choices) == set(closed_loop.CONTROLLERS)
+    assert set(schema.CONTROLLER['type'].choices) == set(controllers.CONTROLLERS)
 
 
 def test_defaults_are_what_the_core_uses():
     """An empty section gives the schema's defaults (the core has no others)."""
     sc = load_scenario('ros')
-    ctrl = closed_loop.make_controller({k: v for k, v in sc['controller'].items()
+    ctrl = controllers.make_controller({k: v for k, v in sc['controller'].items()
                                         if k in ('robot', 'varpi', 'varrho2')})
     P, C = ctrl.P, schema.CONTROLLER
     for key, attr in (('varrho1', 'varrho1'), ('lambda2', 'lam2'), ('gamma3', 'gam3'),
@@ -99,7 +107,8 @@ def test_equation_tags_of_the_schema_are_those_of_the_functions():
                 continue
             assert cited == {t.strip('()') for t in spec.eq}, (key, cited, spec.eq)
             for tag in spec.eq:
-                modules = [wang2020] if tag.startswith('(B') else [adaptive, rbf]
+                modules = ([wang2020] if tag.startswith('(B')
+                           else [adaptive, controller_base, rbf])
                 fns = [f for m in modules for f in _functions_citing(m, tag)]
                 assert fns, f'{section}.{key}: no function of {modules} cites {tag}'
                 if spec.arg:

@@ -7,20 +7,14 @@ loop.  Each equation is one function below; :class:`AdaptiveNNController` compos
 """
 
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any, Mapping, NamedTuple
 
 from numba import njit
 import numpy as np
 from numpy.typing import NDArray
 
-from .kernels import (
-    dh_axes,
-    excitation_G,
-    excitation_Q,
-    kinematic_terms,
-    paper_basis,
-    unit_jacobians,
-)
+from .controller_base import Evaluation, limit_command, pinv
+from .kernels import excitation_G, excitation_Q, kinematic_terms
 from .params import section
 from .rbf import rbf_basis, RBFNetwork
 from .regressors import ExcitationRegressor, KinematicRegressor, make_gamma, UnitJacobians
@@ -28,6 +22,7 @@ from .robot import Robot, RobotDescription
 from .schema import Section
 
 FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
 
 
 # --------------------------------------------------------------------------- equations
@@ -36,13 +31,6 @@ FloatArray = NDArray[np.float64]
 def psi(x_tilde: FloatArray, varrho1: float, varpi: FloatArray) -> FloatArray:
     """Evaluate the performance function (14): ``varrho1 diag(exp(x~_j^2 - varpi_j^2)) x~``."""
     return varrho1 * np.exp(x_tilde ** 2 - varpi ** 2) * x_tilde
-
-
-@njit(cache=True)
-def pinv(J_hat: FloatArray, damping: float = 0.0) -> FloatArray:
-    """``J^T (J J^T + damping^2 I)^-1``: the pseudo-inverse of (13) (damping 0 = literal)."""
-    A = J_hat @ J_hat.T + damping ** 2 * np.eye(J_hat.shape[0])
-    return np.linalg.solve(A, J_hat).T
 
 
 @njit(cache=True)
@@ -83,19 +71,6 @@ def qd_c(qd_ref: FloatArray, Upsilon_hat: FloatArray, vt: FloatArray) -> FloatAr
     return qd_ref - Upsilon_hat @ vt
 
 
-def limit_command(u: FloatArray, limit: float) -> tuple[FloatArray, float]:
-    """
-    Not in the paper: scale ``u`` uniformly so that ``max |u_i| <= limit`` (0 = no limit).
-
-    Keeps the direction of the joint velocity command; returns the scaled command and the
-    factor applied.
-    """
-    peak = float(np.abs(u).max()) if u.size else 0.0
-    if limit <= 0 or peak <= limit:
-        return u, 1.0
-    return u * (limit / peak), limit / peak
-
-
 @njit(cache=True)
 def theta_hat_rate(lam1: float, Y: FloatArray, x_tilde: FloatArray, gam1: float,
                    theta_hat: FloatArray) -> FloatArray:
@@ -124,48 +99,88 @@ def Upsilon_hat_rate(lam4: FloatArray, vt: FloatArray, z: FloatArray, gam4: Floa
     return np.outer(z, lam4 * vt) - Upsilon_hat * gam4
 
 
+class LawConfig(NamedTuple):
+    """
+    The constant part of the law, as the compiled :func:`adaptive_law` takes it.
+
+    Gains of Sec. III (the paper's symbols), the RBF network (3), the grouping of the
+    excitation regressor (8) and the joints commanded.
+    """
+
+    p: int                  # kinematic parameters theta
+    iu0: IntArray           # (k, l) of the columns of Q (8): Theta = (p_k p_l)_{k <= l}
+    iu1: IntArray
+    varpi: FloatArray       # (14), (3,)
+    varrho0: FloatArray     # (13), (3,)
+    varrho1: float          # (14)
+    varrho2: float          # (20), (26)
+    eps: FloatArray         # (22), (n,)
+    lam1: float             # (24)
+    lam2: float             # (25)
+    lam3: float             # (26)
+    lam4: FloatArray        # (27), (n,)
+    gam1: float             # (24)
+    gam2: float             # (25)
+    gam3: float             # (26)
+    gam4: FloatArray        # (27), (n,)
+    centres: FloatArray     # RBF centres of (3), (nodes, 2n)
+    inv_eta2: float         # 1 / width^2 of (3)
+    damping: float          # not in the paper: damped J_hat^+ of (13)
+    active: FloatArray      # 1 for commanded joints, 0 for locked ones (qd_c5 = 0 of Sec. V)
+
+
 @njit(cache=True)
-def adaptive_law(q, qd, x, x_des, xd_des, c, alpha, idx, mask, p, paper, iu0, iu1, varpi,
-                 varrho0, eps, lam4, gam4, active, centres, inv_eta2, sc):
+def adaptive_law(q, qd, x, x_des, xd_des, c, units, B, cfg):
     """
     Evaluate the whole law (13)-(27) at one instant, from the equation functions above.
 
-    ``sc = [varrho1, varrho2, lambda1, lambda2, lambda3, gamma1, gamma2, gamma3, damping]``.
-    Returns ``qd_c, rates, x_tilde, z, qd_r, K_v`` with ``K_v = d qd_c / d qd``.
+    ``units``: unit Jacobians of the kinematic vectors (first ``cfg.p``) and of the
+    excitation's, for (6); ``B``: basis of Gamma(q) for (8).  Returns ``qd_c, rates, x_tilde,
+    z, qd_r, U`` (the U_i of (23)).  (16)-(18) and (21) belong to the analysis: no code.
     """
-    n, m = q.shape[0], iu0.shape[0]
-    varrho1, varrho2, lam1, lam2, lam3, gam1, gam2, gam3, damping = (
-        sc[0], sc[1], sc[2], sc[3], sc[4], sc[5], sc[6], sc[7], sc[8])
+    n, m, p = q.shape[0], cfg.iu0.shape[0], cfg.p
     theta_hat = c[:p].copy()
     beta_hat = c[p]
     Theta_hat = c[p + 1:p + 1 + m].copy()
     Ups = c[p + 1 + m:].copy().reshape(n, n)
-    z_ax, R = dh_axes(q, alpha)
-    units = unit_jacobians(z_ax, R, idx, mask)                   # (K, n, 3)
     J_hat, Y = kinematic_terms(units, theta_hat, qd)
-    B = paper_basis(q) if paper else -units[p:]
     x_tilde = x - x_des
-    qdr = qd_r(pinv(J_hat, damping), xd_des, varrho0, psi(x_tilde, varrho1, varpi))
+    qdr = qd_r(pinv(J_hat, cfg.damping), xd_des, cfg.varrho0,
+               psi(x_tilde, cfg.varrho1, cfg.varpi))
     z = z_error(qd, qdr)
-    U = U_vector(rbf_basis(np.concatenate((q, qdr)), centres, inv_eta2), n)
-    Ub = U_bar(U, z, eps)
-    Q = excitation_Q(B, z, iu0, iu1)
-    vt = vartheta(beta_hat, Ub, J_hat, x_tilde, Q @ Theta_hat, varrho2)
-    u = qd_c(qdr, Ups, vt) * active
+    U = U_vector(rbf_basis(np.concatenate((q, qdr)), cfg.centres, cfg.inv_eta2), n)
+    Ub = U_bar(U, z, cfg.eps)
+    Q = excitation_Q(B, z, cfg.iu0, cfg.iu1)
+    vt = vartheta(beta_hat, Ub, J_hat, x_tilde, Q @ Theta_hat, cfg.varrho2)
+    u = qd_c(qdr, Ups, vt) * cfg.active
     rate = np.empty(c.shape[0])
-    rate[:p] = theta_hat_rate(lam1, Y, x_tilde, gam1, theta_hat)
-    rate[p] = beta_hat_rate(lam2, z, Ub, gam2, beta_hat)
-    rate[p + 1:p + 1 + m] = Theta_hat_rate(lam3, varrho2, Q, z, gam3, Theta_hat)
-    rate[p + 1 + m:] = Upsilon_hat_rate(lam4, vt, z, gam4, Ups).ravel()
-    # feedthrough: -Ups (beta_hat diag(U^2/eps sech^2(U z/eps)) + G/(4 varrho2)), Q Theta = G z
-    D = excitation_G(B, Theta_hat, iu0, iu1) / (4.0 * varrho2)
+    rate[:p] = theta_hat_rate(cfg.lam1, Y, x_tilde, cfg.gam1, theta_hat)
+    rate[p] = beta_hat_rate(cfg.lam2, z, Ub, cfg.gam2, beta_hat)
+    rate[p + 1:p + 1 + m] = Theta_hat_rate(cfg.lam3, cfg.varrho2, Q, z, cfg.gam3, Theta_hat)
+    rate[p + 1 + m:] = Upsilon_hat_rate(cfg.lam4, vt, z, cfg.gam4, Ups).ravel()
+    return u, rate, x_tilde, z, qdr, U
+
+
+@njit(cache=True)
+def feedthrough_gain(c, B, U, z, cfg):
+    """
+    Return ``K_v = d qd_c / d qd`` of the law at one instant, shape (n, n): not in the paper.
+
+    ``-Upsilon_hat (beta_hat diag(U^2/eps sech^2(U z/eps)) + G / (4 varrho2))`` with
+    ``Q(q, z) Theta_hat = G z``, locked rows zero: the direct gain that the continuous mode's
+    implicit step needs and that limits sampled implementations (docs/model.md).
+    """
+    n, m, p = z.shape[0], cfg.iu0.shape[0], cfg.p
+    beta_hat = c[p]
+    Theta_hat = c[p + 1:p + 1 + m].copy()
+    Ups = c[p + 1 + m:].copy().reshape(n, n)
+    D = excitation_G(B, Theta_hat, cfg.iu0, cfg.iu1) / (4.0 * cfg.varrho2)
     for i in range(n):
-        D[i, i] += beta_hat * U[i] ** 2 / eps[i] / np.cosh(U[i] * z[i] / eps[i]) ** 2
+        D[i, i] += beta_hat * U[i] ** 2 / cfg.eps[i] / np.cosh(U[i] * z[i] / cfg.eps[i]) ** 2
     K_v = -(Ups @ D)
     for i in range(n):
-        K_v[i, :] *= active[i]
-    return u, rate, x_tilde, z, qdr, K_v
-
+        K_v[i, :] *= cfg.active[i]
+    return K_v
 
 
 # --------------------------------------------------------------------------- parameters
@@ -261,17 +276,6 @@ class AdaptiveParams:
 
 # --------------------------------------------------------------------------- controller
 
-@dataclass
-class Evaluation:
-    """Everything one evaluation of the law produced (for logging and the integrator)."""
-
-    qd_c: FloatArray
-    rate: FloatArray
-    x_tilde: FloatArray
-    z: FloatArray
-    qd_r: FloatArray
-
-
 class AdaptiveNNController:
     """
     Adaptive RBF-NN task-space velocity controller (13)-(27).
@@ -290,6 +294,7 @@ class AdaptiveNNController:
     """
 
     name = 'adaptive_nn'
+    continuous_time = True
 
     def __init__(self, robot_params: Mapping[str, Any], params: Mapping[str, Any]):
         desc = RobotDescription.kinematic(robot_params)
@@ -315,14 +320,13 @@ class AdaptiveNNController:
         self.dim = p + 1 + m + n * n
         P = self.P
         f64 = lambda a: np.ascontiguousarray(a, dtype=float)  # noqa: E731
-        self._structure = (
-            self.robot._alpha, self._units.idx, self._units.mask, p, P.gamma_model == 'paper',
-            *self.excitation.iu,
-            f64(P.varpi), f64(P.varrho0), f64(P.eps), f64(P.lam4), f64(P.gam4), f64(self.active),
-            self.net.centres, self.net._inv_eta2,
-            f64([P.varrho1, P.varrho2, P.lam1, P.lam2, P.lam3, P.gam1, P.gam2, P.gam3,
-                 P.pinv_damping]))
-        self._K_v = np.zeros((n, n))
+        self._law = LawConfig(
+            p=p, iu0=self.excitation.iu[0], iu1=self.excitation.iu[1], varpi=f64(P.varpi),
+            varrho0=f64(P.varrho0), varrho1=float(P.varrho1), varrho2=float(P.varrho2),
+            eps=f64(P.eps), lam1=float(P.lam1), lam2=float(P.lam2), lam3=float(P.lam3),
+            lam4=f64(P.lam4), gam1=float(P.gam1), gam2=float(P.gam2), gam3=float(P.gam3),
+            gam4=f64(P.gam4), centres=self.net.centres, inv_eta2=self.net.inv_eta2,
+            damping=float(P.pinv_damping), active=f64(self.active))
         self._box = self._box_bounds()
 
     def _box_bounds(self) -> tuple[FloatArray, FloatArray] | None:
@@ -364,26 +368,22 @@ class AdaptiveNNController:
 
     # -- law --------------------------------------------------------------------------------
     def evaluate(self, q: FloatArray, qd: FloatArray, x: FloatArray, x_des: FloatArray,
-                 xd_des: FloatArray, c: FloatArray) -> Evaluation:
+                 xd_des: FloatArray, c: FloatArray, feedthrough: bool = False) -> Evaluation:
         """
         Evaluate (13)-(27) at one instant (:func:`adaptive_law`).
 
-        Returns the command (locked joints zeroed), the estimate rates (24)-(27) and the errors.
+        Returns the command (locked joints zeroed, then ``command_limit``), the estimate rates
+        (24)-(27) and the errors; with ``feedthrough`` also ``K_v``
+        (:func:`feedthrough_gain`).
         """
-        u, rate, x_tilde, z, qdr, K_v = adaptive_law(q, qd, x, x_des, xd_des, c,
-                                                     *self._structure)
+        q = np.ascontiguousarray(q, dtype=float)
+        units = self._units(q)
+        B = self.excitation.gamma.basis_from(q, units[self.p:])    # the Gamma model's own
+        u, rate, x_tilde, z, qdr, U = adaptive_law(q, qd, x, x_des, xd_des, c, units, B,
+                                                   self._law)
         u, scale = limit_command(u, self.P.command_limit)
-        self._K_v = K_v * scale
-        return Evaluation(u, rate, x_tilde, z, qdr)
-
-    def feedthrough(self) -> FloatArray:
-        """
-        ``d qd_c / d qd`` at the last evaluation, shape (n, n).
-
-        ``-Upsilon_hat (beta_hat diag(U^2/eps sech^2(U z/eps)) + G_hat / (4 varrho2))`` with
-        ``Q(q, z) Theta_hat = G_hat z``: the direct gain that limits sampled implementations.
-        """
-        return self._K_v
+        K_v = feedthrough_gain(c, B, U, z, self._law) * scale if feedthrough else None
+        return Evaluation(u, rate, x_tilde, z, qdr, K_v)
 
     def project(self, c: FloatArray) -> FloatArray:
         """Box projection of the estimates, in place (no-op without bounds)."""

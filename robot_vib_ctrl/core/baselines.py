@@ -4,7 +4,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .adaptive import Evaluation, limit_command, pinv
+from .controller_base import Evaluation, limit_command, pinv
 from .regressors import KinematicRegressor
 from .robot import Robot, RobotDescription
 from .schema import Section
@@ -19,6 +19,7 @@ class ResolvedRate:
 
     name = 'resolved_rate'
     dim = 0
+    continuous_time = True
 
     def __init__(self, robot_params: Mapping[str, Any], params: Mapping[str, Any]):
         desc = RobotDescription.kinematic(robot_params)
@@ -40,16 +41,13 @@ class ResolvedRate:
         """No adaptive-state segments."""
         return []
 
-    def evaluate(self, q, qd, x, x_des, xd_des, c) -> Evaluation:
-        """Evaluate the law at one instant."""
+    def evaluate(self, q, qd, x, x_des, xd_des, c, feedthrough: bool = False) -> Evaluation:
+        """Evaluate the law at one instant (it does not depend on qd: ``K_v = 0``)."""
         J = self.kin.J_hat(q, self.kin.theta_true) * self.active
         x_tilde = x - x_des
         u, _ = limit_command(pinv(J, self.damping) @ (xd_des - self.K * x_tilde), self.limit)
-        return Evaluation(u, np.zeros(0), x_tilde, qd - u, u)
-
-    def feedthrough(self):
-        """No direct dependence on qd."""
-        return np.zeros((self.n, self.n))
+        return Evaluation(u, np.zeros(0), x_tilde, qd - u, u,
+                          np.zeros((self.n, self.n)) if feedthrough else None)
 
     def project(self, c):
         """Nothing to project."""

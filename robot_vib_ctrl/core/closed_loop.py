@@ -20,34 +20,17 @@ from typing import Any, Callable, Mapping, Protocol, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from .adaptive import AdaptiveNNController
-from .baselines import ResolvedRate
+from .controllers import make_controller
 from .plant import ROSENBROCK2_GAMMA, rosenbrock2_step
 from .reference import make_reference
 from .robot_interface import RobotInterface
 from .schema import Section
 from .sim import Measurement, SimRobot
-from .wang2020 import WangObserverAdaptive
 
 FloatArray = NDArray[np.float64]
 
 #: continuous mode: how often the implicit part of the step is re-formed [s]
 W_REFRESH_S = 1e-3
-
-CONTROLLERS = {'adaptive_nn': AdaptiveNNController, 'resolved_rate': ResolvedRate,
-               'wang_observer': WangObserverAdaptive}
-
-
-def make_controller(params: Mapping[str, Any]):
-    """Build the controller of the ``controller`` section (``type``, ``robot.*``, gains)."""
-    kind = Section('controller').get(params, 'type')
-    if kind not in CONTROLLERS:
-        raise ValueError(f'parameter controller.type must be one of {sorted(CONTROLLERS)}, '
-                         f'got {kind!r}')
-    robot = dict(params.get('robot', {}) or {})
-    robot.update({k[6:]: v for k, v in params.items() if k.startswith('robot.')})
-    return CONTROLLERS[kind](robot, params)
-
 
 class Sink(Protocol):
     """Receives every recorded tick and every change of the robot mode (the MCAP run writer)."""
@@ -148,8 +131,8 @@ def simulate(scenario: Mapping[str, Mapping[str, Any]], *, seed: int | None = No
                                delay_periods=settings['delay_periods'], seed=seed)
         _check_joints(ctrl, robot)
         return _run_sampled(robot, ctrl, ref, settings, sink, progress, sorted(resets))
-    if not getattr(ctrl, 'continuous_time', True):
-        ctrl.feedthrough()                      # raises the controller's own explanation
+    if not ctrl.continuous_time:
+        raise ValueError(ctrl.SAMPLED_ONLY)
     if params.get('limits') is not None:
         raise ValueError('parameter sim_robot.limits acts on the sampled command stream of the '
                          "robot's firmware; run.mode continuous has none (use run.mode sampled)")
@@ -246,11 +229,11 @@ def _run_continuous(robot: SimRobot, ctrl, ref, s: dict, sink, progress) -> RunR
     y = np.concatenate([robot.y, ctrl.initial_state()])
     last = {}
 
-    def f(t: float, yy: FloatArray) -> FloatArray:
+    def f(t: float, yy: FloatArray, feedthrough: bool = False) -> FloatArray:
         q, qd = yy[:robot.n], yy[robot.n:2 * robot.n]
         x_des, xd_des = ref(t)
-        ev = ctrl.evaluate(q, qd, robot.robot.fk(q), x_des, xd_des, yy[nP:])
-        last['u'], last['x_des'], last['xd_des'] = ev.qd_c, x_des, xd_des
+        ev = ctrl.evaluate(q, qd, robot.robot.fk(q), x_des, xd_des, yy[nP:], feedthrough)
+        last['u'], last['x_des'], last['xd_des'], last['K_v'] = ev.qd_c, x_des, xd_des, ev.K_v
         out = np.empty(yy.shape[0])
         out[:nP] = plant.rate(t, yy[:nP], ev.qd_c)
         out[nP:] = ev.rate
@@ -266,7 +249,8 @@ def _run_continuous(robot: SimRobot, ctrl, ref, s: dict, sink, progress) -> RunR
     for k in range(N + 1):
         t = k * h
         _check_state(t, y[:robot.n], y[robot.n:2 * robot.n])
-        f0 = f(t, y)
+        refresh_W = k % refresh == 0            # a W-method allows an older W: every 1 ms
+        f0 = f(t, y, feedthrough=refresh_W)
         if not np.all(np.isfinite(last['u'])):
             raise FloatingPointError(f'controller produced a non-finite command at t={t:.5f} s')
         if k % every == 0:
@@ -274,8 +258,8 @@ def _run_continuous(robot: SimRobot, ctrl, ref, s: dict, sink, progress) -> RunR
             rec(robot.measure(), last['u'], last['x_des'], last['xd_des'], y[nP:].copy())
         if k == N:
             break
-        if k % refresh == 0:       # a W-method allows an older W: refresh it every 1 ms
-            plant.factor_W(y[:robot.n], h, ctrl.feedthrough())
+        if refresh_W:
+            plant.factor_W(y[:robot.n], h, last['K_v'])
         y = rosenbrock2_step(f, solve, t, y, h, f0)
         if progress and k % report == 0:
             progress(t, s['duration'])

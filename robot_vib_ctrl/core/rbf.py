@@ -39,7 +39,7 @@ class RBFNetwork:
         if not (np.isfinite(width) and width > 0):
             raise ValueError('parameter controller.rbf.width must be positive')
         self.centres, self.width = centres, float(width)
-        self._inv_eta2 = 1.0 / self.width ** 2
+        self.inv_eta2 = 1.0 / self.width ** 2    #: 1 / eta^2, as rbf_basis takes it
 
     @classmethod
     def diagonal(cls, nodes: int, dim: int, span: float, width: float) -> 'RBFNetwork':
@@ -48,7 +48,3 @@ class RBFNetwork:
             raise ValueError('parameter controller.rbf.nodes must be >= 1')
         c = np.linspace(-span, span, int(nodes)) if nodes > 1 else np.zeros(1)
         return cls(np.outer(c, np.ones(dim)), width)
-
-    def basis(self, y: FloatArray) -> FloatArray:
-        """S(y) of (3), shape (iota,)."""
-        return rbf_basis(np.ascontiguousarray(y, dtype=float), self.centres, self._inv_eta2)

@@ -132,6 +132,15 @@ class GammaModel:
     def basis(self, q: FloatArray) -> FloatArray:
         raise NotImplementedError
 
+    def basis_from(self, q: FloatArray, units: FloatArray) -> FloatArray:
+        """
+        Return the basis at q given the unit Jacobians of its ``vectors`` (if it has any).
+
+        The controller computes those Jacobians with its kinematic ones, once; a model without
+        body vectors ignores them.
+        """
+        return self.basis(q)
+
     def gamma(self, q: FloatArray) -> FloatArray:
         """Gamma(q) of (1), shape (n, 3) [N m / (m/s^2)]."""
         return np.tensordot(self.p, self.basis(q), axes=1)
@@ -191,6 +200,10 @@ class PhysicalGamma(GammaModel):
     def basis(self, q: FloatArray) -> FloatArray:
         """Basis Gamma_k(q) = -J_k(q)^T, shape (r, n, 3)."""
         return -self._unit(q)
+
+    def basis_from(self, q: FloatArray, units: FloatArray) -> FloatArray:
+        """Return the basis from the unit Jacobians of :attr:`vectors`: ``-units``."""
+        return -units
 
     def gamma(self, q: FloatArray) -> FloatArray:
         """Physical Gamma(q) = -m J_com(q)^T, shape (n, 3), straight from Pinocchio."""

@@ -55,7 +55,7 @@ import numpy as np
 from numpy.typing import NDArray
 import pinocchio as pin
 
-from .adaptive import Evaluation, limit_command, pinv
+from .controller_base import Evaluation, limit_command, pinv
 from .robot import Robot, RobotDescription
 from .schema import Section
 
@@ -265,17 +265,20 @@ class WangObserverAdaptive:
         return J * self.active, J_dot * self.active
 
     def evaluate(self, q: FloatArray, qd: FloatArray, x: FloatArray, x_des: FloatArray,
-                 xd_des: FloatArray, c: FloatArray, xdd_des: FloatArray | None = None
-                 ) -> Evaluation:
+                 xd_des: FloatArray, c: FloatArray, feedthrough: bool = False, *,
+                 xdd_des: FloatArray | None = None) -> Evaluation:
         """
         Evaluate the law (B1)-(B8) at one instant with reference acceleration ``xdd_des``.
 
-        ``xdd_des`` defaults to 0.
+        ``xdd_des`` defaults to 0.  ``feedthrough`` (the continuous mode's need) raises
+        ValueError: this controller is sampled only.
 
         Returns the command (locked joints zeroed, optional ``command_limit`` applied) and the
         state rates: (B7), (B8), ``q_c_hat' = qd_c`` (the command actually sent), 0 for the
         rest.
         """
+        if feedthrough:
+            raise ValueError(self.SAMPLED_ONLY)
         P, sl = self.P, self.slices
         q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
         a_hat, w_hat, q_c_hat = c[sl['a_hat_d']], c[sl['w_hat_I']], c[sl['q_c_hat']]
@@ -300,12 +303,9 @@ class WangObserverAdaptive:
 
     #: continuous mode is not supported (see the module docstring)
     continuous_time = False
-
-    def feedthrough(self) -> FloatArray:
-        """Continuous mode is not supported: raises ValueError (see the module docstring)."""
-        raise ValueError(f"controller.type {self.name!r} supports run.mode 'sampled' only: "
-                         'its reference acceleration is the backward difference of xd_des '
-                         'between samples and q_c_hat integrates the sent commands')
+    SAMPLED_ONLY = ("controller.type 'wang_observer' supports run.mode 'sampled' only: its "
+                    'reference acceleration is the backward difference of xd_des between '
+                    'samples and q_c_hat integrates the sent commands')
 
     def project(self, c: FloatArray) -> FloatArray:
         """Keep w_hat_I in [w_hat_I_min, w_hat_I_max] (a_hat_d is not bounded, as in [15])."""
@@ -328,7 +328,7 @@ class WangObserverAdaptive:
             xdd = np.zeros(3)
         else:
             xdd = (xd_des - c[sl['xd_des_prev']]) / dt
-        ev = self.evaluate(q, qd, x, x_des, xd_des, c, xdd)
+        ev = self.evaluate(q, qd, x, x_des, xd_des, c, xdd_des=xdd)
         c_next = c + dt * ev.rate
         c_next[sl['xd_des_prev']] = xd_des
         c_next[sl['started']] = 1.0

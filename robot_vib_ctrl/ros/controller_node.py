@@ -63,7 +63,8 @@ class ControllerNode(PackageNode):
 
     def __init__(self, **kwargs):
         super().__init__('controller', **kwargs)
-        from ..core.closed_loop import make_controller, run_settings
+        from ..core.closed_loop import run_settings
+        from ..core.controllers import make_controller
         from ..core.reference import make_reference
         scenario = self.declare_scenario()
         self.mode = self.declare_mode()
@@ -135,7 +136,7 @@ class ControllerNode(PackageNode):
         The change makes a new controller from the changed section, with the same estimate
         vector (raises ValueError to refuse the change).
         """
-        from ..core.closed_loop import make_controller
+        from ..core.controllers import make_controller
         ctrl = make_controller(section)
         if ctrl.labels() != self._ctrl.labels() or tuple(ctrl.joints) != self.joints:
             raise ValueError('this change alters the structure of the controller: restart it')

@@ -109,7 +109,7 @@ def write_params(path: Path, scenario: str, overrides: list[str], duration: floa
     controller's estimates) defaults to whether the scenario's controller has any.
     """
     if adaptive_state is None:
-        from ..core.closed_loop import make_controller
+        from ..core.controllers import make_controller
         from ..core.scenario import load_scenario
         adaptive_state = bool(make_controller(load_scenario(
             scenario, list(overrides))['controller']).labels())
@@ -273,7 +273,7 @@ def launch(scenario: str = 'ros', overrides: list[str] | None = None, duration: 
     run_dir = logdir / 'run' if record else None
     if run_dir is not None and run_dir.is_dir() and any(run_dir.iterdir()):
         raise ValueError(f'{run_dir} already holds a run: give a new logdir')
-    from ..core.closed_loop import make_controller
+    from ..core.controllers import make_controller
     controller = make_controller(checked_scenario(scenario, overrides, duration)['controller'])
     sim_stats = logdir / 'sim_robot.json'
     sim_stats.unlink(missing_ok=True)

@@ -17,7 +17,7 @@ from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 
 from robot_vib_ctrl import topics as T
-from robot_vib_ctrl.core import closed_loop, schema
+from robot_vib_ctrl.core import closed_loop, controllers, schema
 from robot_vib_ctrl.core.adaptive import AdaptiveNNController
 from robot_vib_ctrl.core.reference import make_reference
 from robot_vib_ctrl.core.scenario import load_scenario
@@ -80,7 +80,7 @@ def test_lockstep_stop_brakes_reset_and_tracking_again_equal_offline(node_proces
     resets before answering that tick; the arm tracks again.  The robot over DDS and the
     offline run (``simulate(resets=[1.2])``) agree to 1e-9.
     """
-    monkeypatch.setitem(closed_loop.CONTROLLERS, 'spiked', Spiked)
+    monkeypatch.setitem(controllers.CONTROLLERS, 'spiked', Spiked)
     types = schema.CONTROLLER['type']
     monkeypatch.setitem(schema.CONTROLLER, 'type', replace(types, choices=(*types.choices,
                                                                            'spiked')))
@@ -109,7 +109,7 @@ def test_lockstep_stop_brakes_reset_and_tracking_again_equal_offline(node_proces
                        '-p', f'duration:={duration}')
     probe.wait_for(lambda: pub.get_subscription_count() >= 1, 30, 'the robot', [sim])
     assert client.wait_for_service(timeout_sec=10)
-    ctrl = closed_loop.make_controller(scenario['controller'])
+    ctrl = controllers.make_controller(scenario['controller'])
     ref = make_reference(scenario['reference'])
     c = ctrl.initial_state()
     got, answer = [], {}

@@ -1,0 +1,107 @@
+"""
+What every task-space velocity controller of the package is: the :class:`Controller` protocol.
+
+A controller maps what the user of a closed robot measures (q, qd, the task-space position x)
+and the reference (x_des, xd_des) to a joint velocity command, with an internal state ``c``
+(its estimates, flat, labelled by :meth:`Controller.labels`).  It is functional: ``evaluate``
+and ``step`` never change the controller, so one object can serve any number of loops.  The
+registry of the implementations is :mod:`robot_vib_ctrl.core.controllers`; one conformance
+test runs over all of them (test/test_controllers.py).
+"""
+
+from dataclasses import dataclass
+from typing import Protocol
+
+from numba import njit
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass
+class Evaluation:
+    """
+    Everything one evaluation of a law produced.
+
+    Attributes
+    ----------
+    qd_c : ndarray, shape (n,)
+        Joint velocity command [rad/s].
+    rate : ndarray, shape (dim,)
+        Time derivative of the estimates ``c``.
+    x_tilde : ndarray, shape (3,)
+        Task-space error x - x_des [m].
+    z : ndarray, shape (n,)
+        Joint velocity tracking error (the law's sliding variable) [rad/s].
+    qd_r : ndarray, shape (n,)
+        Joint reference velocity [rad/s].
+    K_v : ndarray, shape (n, n), or None
+        Direct feedthrough ``d qd_c / d qd`` (asked for with ``feedthrough=True``): what the
+        continuous reference mode puts in the implicit part of its step, and what limits a
+        sampled implementation.
+
+    """
+
+    qd_c: FloatArray
+    rate: FloatArray
+    x_tilde: FloatArray
+    z: FloatArray
+    qd_r: FloatArray
+    K_v: FloatArray | None = None
+
+
+class Controller(Protocol):
+    """The interface of a controller (see module docstring)."""
+
+    #: the ``controller.type`` it is registered under
+    name: str
+    #: joint names, the command order
+    joints: tuple[str, ...]
+    #: size of the estimate vector ``c``
+    dim: int
+    #: whether it runs in the continuous reference mode (an ODE with the plant)
+    continuous_time: bool
+
+    def initial_state(self) -> FloatArray:
+        """Return the estimates at t = 0, shape (dim,)."""
+        ...
+
+    def labels(self) -> list[tuple[str, int]]:
+        """Return the (label, size) segments of ``c`` (the recorded adaptive state)."""
+        ...
+
+    def evaluate(self, q: FloatArray, qd: FloatArray, x: FloatArray, x_des: FloatArray,
+                 xd_des: FloatArray, c: FloatArray, feedthrough: bool = False) -> Evaluation:
+        """Evaluate the law at one instant (``feedthrough``: also ``K_v``)."""
+        ...
+
+    def project(self, c: FloatArray) -> FloatArray:
+        """Project estimates onto their admissible set (in place; identity if none)."""
+        ...
+
+    def step(self, dt: float, q: FloatArray, qd: FloatArray, x: FloatArray,
+             x_des: FloatArray, xd_des: FloatArray,
+             c: FloatArray) -> tuple[Evaluation, FloatArray]:
+        """Take one sampled step: the command to hold for ``dt`` and the next estimates."""
+        ...
+
+
+@njit(cache=True)
+def pinv(J_hat: FloatArray, damping: float = 0.0) -> FloatArray:
+    """Return ``J^T (J J^T + damping^2 I)^-1``: the pseudo-inverse of (13) (0 = literal)."""
+    A = J_hat @ J_hat.T + damping ** 2 * np.eye(J_hat.shape[0])
+    return np.linalg.solve(A, J_hat).T
+
+
+def limit_command(u: FloatArray, limit: float) -> tuple[FloatArray, float]:
+    """
+    Scale ``u`` uniformly so that ``max |u_i| <= limit`` (0 = no limit): not in the paper.
+
+    Keeps the direction of the joint velocity command; returns the scaled command and the
+    factor applied.
+    """
+    peak = float(np.abs(u).max()) if u.size else 0.0
+    if limit <= 0 or peak <= limit:
+        return u, 1.0
+    return u * (limit / peak), limit / peak

@@ -1,0 +1,22 @@
+"""The registry of controllers (``controller.type``), each a :class:`Controller`."""
+
+from typing import Any, Mapping
+
+from .adaptive import AdaptiveNNController
+from .baselines import ResolvedRate
+from .controller_base import Controller
+from .schema import Section
+from .wang2020 import WangObserverAdaptive
+
+CONTROLLERS: dict[str, type] = {'adaptive_nn': AdaptiveNNController,
+                                'resolved_rate': ResolvedRate,
+                                'wang_observer': WangObserverAdaptive}
+
+
+def make_controller(params: Mapping[str, Any]) -> Controller:
+    """Build the controller of the ``controller`` section (``type``, ``robot.*``, gains)."""
+    kind = Section('controller').get(params, 'type')
+    if kind not in CONTROLLERS:
+        raise ValueError(f'parameter controller.type must be one of {sorted(CONTROLLERS)}, '
+                         f'got {kind!r}')
+    return CONTROLLERS[kind](dict(params.get('robot', {}) or {}), params)
