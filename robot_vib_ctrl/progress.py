@@ -12,7 +12,12 @@ from tqdm import tqdm
 
 
 def progress_bar(desc: str):
-    """``(bar, update)``: ``update(t_sim, duration)`` moves the bar; ``bar.close()`` ends it."""
+    """
+    Return ``(bar, update)``: ``update(t_sim, duration)`` moves the bar.
+
+    ``update.status(text)`` shows what happens before the first update (start-up);
+    ``bar.close()`` ends it.
+    """
     bar = tqdm(total=1.0, desc=desc, file=sys.stderr, dynamic_ncols=True,
                bar_format='{desc} {percentage:3.0f}%|{bar}|')
     first: list = []            # (t_sim, wall) of the first update: start-up is not counted
@@ -31,4 +36,9 @@ def progress_bar(desc: str):
         wall = now - w0
         rate = f', {(t_sim - t0) / wall:.2f}x real time' if wall > 0 and t_sim > t0 else ''
         bar.set_description_str(f'{desc}: t = {t_sim:.2f}/{duration:.1f} s{rate}')
+
+    def status(text: str) -> None:
+        if not first:
+            bar.set_description_str(f'{desc}: {text}')
+    update.status = status
     return bar, update

@@ -31,6 +31,7 @@ def test_controller_conforms(kind):
     c0 = ctrl.initial_state()
     assert c0.shape == (ctrl.dim,) and np.all(np.isfinite(c0))
     assert sum(size for _, size in ctrl.labels()) == ctrl.dim
+    assert ctrl.has_estimates == bool(ctrl.labels())
     m = SimRobot(sc['sim_robot']).measure()
     x_des, xd_des = np.array([0.3, 0.2, 0.4]), np.array([0.0, 0.025, 0.05])
     c = c0.copy()

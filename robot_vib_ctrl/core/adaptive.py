@@ -295,6 +295,7 @@ class AdaptiveNNController:
 
     name = 'adaptive_nn'
     continuous_time = True
+    has_estimates = True
 
     def __init__(self, robot_params: Mapping[str, Any], params: Mapping[str, Any]):
         desc = RobotDescription.kinematic(robot_params)

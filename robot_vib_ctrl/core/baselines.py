@@ -20,6 +20,7 @@ class ResolvedRate:
     name = 'resolved_rate'
     dim = 0
     continuous_time = True
+    has_estimates = False
 
     def __init__(self, robot_params: Mapping[str, Any], params: Mapping[str, Any]):
         desc = RobotDescription.kinematic(robot_params)

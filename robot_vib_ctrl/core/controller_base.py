@@ -62,6 +62,8 @@ class Controller(Protocol):
     dim: int
     #: whether it runs in the continuous reference mode (an ODE with the plant)
     continuous_time: bool
+    #: whether it has estimates (``labels()`` not empty): known without building one
+    has_estimates: bool
 
     def initial_state(self) -> FloatArray:
         """Return the estimates at t = 0, shape (dim,)."""
@@ -89,9 +91,22 @@ class Controller(Protocol):
 
 @njit(cache=True)
 def pinv(J_hat: FloatArray, damping: float = 0.0) -> FloatArray:
-    """Return ``J^T (J J^T + damping^2 I)^-1``: the pseudo-inverse of (13) (0 = literal)."""
-    A = J_hat @ J_hat.T + damping ** 2 * np.eye(J_hat.shape[0])
-    return np.linalg.solve(A, J_hat).T
+    """
+    Return ``J^T (J J^T + damping^2 I)^-1``: the pseudo-inverse of (13) (0 = literal).
+
+    ``J`` is 3 x n (a task-space Jacobian): the symmetric 3 x 3 ``A = J J^T + damping^2 I`` is
+    inverted by its adjugate (numba compiles LAPACK calls for seconds; this, at once).
+    """
+    A = J_hat @ J_hat.T
+    a, b, c = A[0, 0] + damping ** 2, A[0, 1], A[0, 2]
+    d, e, f = A[1, 1] + damping ** 2, A[1, 2], A[2, 2] + damping ** 2
+    co0, co1, co2 = d * f - e * e, c * e - b * f, b * e - c * d
+    det = a * co0 + b * co1 + c * co2
+    inv = np.empty((3, 3))
+    inv[0, 0], inv[0, 1], inv[0, 2] = co0, co1, co2
+    inv[1, 0], inv[1, 1], inv[1, 2] = co1, a * f - c * c, b * c - a * e
+    inv[2, 0], inv[2, 1], inv[2, 2] = co2, b * c - a * e, a * d - b * b
+    return J_hat.T @ (inv / det)
 
 
 def limit_command(u: FloatArray, limit: float) -> tuple[FloatArray, float]:

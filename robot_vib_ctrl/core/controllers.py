@@ -13,10 +13,15 @@ CONTROLLERS: dict[str, type] = {'adaptive_nn': AdaptiveNNController,
                                 'wang_observer': WangObserverAdaptive}
 
 
-def make_controller(params: Mapping[str, Any]) -> Controller:
-    """Build the controller of the ``controller`` section (``type``, ``robot.*``, gains)."""
+def controller_class(params: Mapping[str, Any]) -> type:
+    """Return the class of the ``controller`` section's ``type`` (nothing is built)."""
     kind = Section('controller').get(params, 'type')
     if kind not in CONTROLLERS:
         raise ValueError(f'parameter controller.type must be one of {sorted(CONTROLLERS)}, '
                          f'got {kind!r}')
-    return CONTROLLERS[kind](dict(params.get('robot', {}) or {}), params)
+    return CONTROLLERS[kind]
+
+
+def make_controller(params: Mapping[str, Any]) -> Controller:
+    """Build the controller of the ``controller`` section (``type``, ``robot.*``, gains)."""
+    return controller_class(params)(dict(params.get('robot', {}) or {}), params)

@@ -145,10 +145,10 @@ def paper_basis(q):
 
 
 @njit(cache=True)
-def rosenbrock2_W_inverse(Minv, dtau_dq, dtau_dqd, dtau_ds, dtau_du, dsdot_dq, dsdot_ds, dsdot_du,
-                   K_v, gh):
+def rosenbrock2_W(Minv, dtau_dq, dtau_dqd, dtau_ds, dtau_du, dsdot_dq, dsdot_ds, dsdot_du, K_v,
+                  gh):
     """
-    ``(I - gh J)^-1`` for the plant block ``[q, qd, s]`` of the Rosenbrock2 step.
+    Return ``W = I - gh J`` for the plant block ``[q, qd, s]`` of the Rosenbrock2 step.
 
     J: ``qdd`` rows ``Minv [dtau_dq, dtau_dqd + dtau_du K_v, dtau_ds]``; ``sdot`` rows
     ``[dsdot_dq, dsdot_du K_v, dsdot_ds]``; ``q`` rows ``[0, I, 0]``.
@@ -165,7 +165,7 @@ def rosenbrock2_W_inverse(Minv, dtau_dq, dtau_dqd, dtau_ds, dtau_du, dsdot_dq, d
     J[2 * n:, :n] = dsdot_dq
     J[2 * n:, n:2 * n] = dsdot_du @ K_v
     J[2 * n:, 2 * n:] = dsdot_ds
-    return np.linalg.inv(np.eye(d) - gh * J)
+    return np.eye(d) - gh * J             # inverted by the caller: numba's LAPACK compiles slowly
 
 
 @njit(cache=True)

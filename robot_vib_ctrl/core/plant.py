@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 import pinocchio as pin
 
 from .inner_loops import InnerLoop
-from .kernels import rosenbrock2_W_inverse
+from .kernels import rosenbrock2_W
 from .regressors import GammaModel
 from .robot import Robot
 from .vibration import BaseVibration
@@ -117,9 +117,10 @@ class Plant:
         """
         Minv = pin.computeMinverse(self.robot.model, self.robot.data, q)
         L = self.lin
-        self._W_inv = rosenbrock2_W_inverse(Minv, L.dtau_dq, L.dtau_dqd, L.dtau_ds, L.dtau_du,
-                                     L.dsdot_dq, L.dsdot_ds, L.dsdot_du,
-                                     self._no_K_v if K_v is None else K_v, ROSENBROCK2_GAMMA * h)
+        W = rosenbrock2_W(Minv, L.dtau_dq, L.dtau_dqd, L.dtau_ds, L.dtau_du, L.dsdot_dq,
+                          L.dsdot_ds, L.dsdot_du, self._no_K_v if K_v is None else K_v,
+                          ROSENBROCK2_GAMMA * h)
+        self._W_inv = np.linalg.inv(W)
 
     def solve_W(self, b: FloatArray) -> FloatArray:
         """Solve with the last prepared W (plant block)."""

@@ -303,6 +303,7 @@ class WangObserverAdaptive:
 
     #: continuous mode is not supported (see the module docstring)
     continuous_time = False
+    has_estimates = True
     SAMPLED_ONLY = ("controller.type 'wang_observer' supports run.mode 'sampled' only: its "
                     'reference acceleration is the backward difference of xd_des between '
                     'samples and q_c_hat integrates the sent commands')

@@ -50,6 +50,7 @@ LAUNCH_ARGUMENTS = {
 REALTIME_PRIORITY = 40
 _RTF = re.compile(r'real-time factor ([0-9.]+)')
 _PROGRESS = re.compile(r'progress: t=([0-9.]+) s')
+_WAITS = re.compile(r'tick 0 waits for: ([^\n]*)')
 
 
 @dataclass
@@ -109,10 +110,10 @@ def write_params(path: Path, scenario: str, overrides: list[str], duration: floa
     controller's estimates) defaults to whether the scenario's controller has any.
     """
     if adaptive_state is None:
-        from ..core.controllers import make_controller
+        from ..core.controllers import controller_class
         from ..core.scenario import load_scenario
-        adaptive_state = bool(make_controller(load_scenario(
-            scenario, list(overrides))['controller']).labels())
+        adaptive_state = controller_class(
+            load_scenario(scenario, list(overrides))['controller']).has_estimates
     def common(**extra):
         p = {'scenario': scenario, 'mode': mode}
         if priority:
@@ -177,11 +178,12 @@ def checked_scenario(scenario: str, overrides, duration: float) -> dict:
     return loaded
 
 
-def _sim_progress(log: Path) -> float | None:
+def _sim_progress(log: Path) -> tuple[float | None, str]:
     """
-    Return the simulation time of the sim's last ``progress: t=...`` line.
+    Return the simulation time the sim reached, and what it waits for before tick 0.
 
-    None before the first such line.
+    The time is that of the last ``progress: t=...`` line, 0 after ``tick 0``, None before
+    it; the text is its last ``tick 0 waits for: ...`` line ('' if none).
     """
     try:
         with open(log, 'rb') as f:
@@ -189,9 +191,24 @@ def _sim_progress(log: Path) -> float | None:
             f.seek(max(0, f.tell() - 4096))
             tail = f.read().decode(errors='replace')
     except FileNotFoundError:
-        return None
+        return None, ''
     found = _PROGRESS.findall(tail)
-    return float(found[-1]) if found else None
+    if found:
+        return float(found[-1]), ''
+    if 'peers connected: tick 0' in tail:
+        return 0.0, ''
+    waits = _WAITS.findall(tail)
+    return None, waits[-1] if waits else ''
+
+
+def _starting(elapsed: float, waits: str) -> str:
+    """Return the progress bar's text before tick 0."""
+    text = f'starting the nodes ({elapsed:.0f} s'
+    if waits:
+        text += f'; tick 0 waits for: {waits}'
+    elif elapsed > 5.0:
+        text += '; the first run on a machine compiles the numerical kernels'
+    return text + ')'
 
 
 def _stop(procs: dict, names, timeout: float, stopped: list) -> list:
@@ -273,13 +290,13 @@ def launch(scenario: str = 'ros', overrides: list[str] | None = None, duration: 
     run_dir = logdir / 'run' if record else None
     if run_dir is not None and run_dir.is_dir() and any(run_dir.iterdir()):
         raise ValueError(f'{run_dir} already holds a run: give a new logdir')
-    from ..core.controllers import make_controller
-    controller = make_controller(checked_scenario(scenario, overrides, duration)['controller'])
+    from ..core.controllers import controller_class
+    kind = controller_class(checked_scenario(scenario, overrides, duration)['controller'])
     sim_stats = logdir / 'sim_robot.json'
     sim_stats.unlink(missing_ok=True)
     params = write_params(logdir / 'params.yaml', str(scenario), list(overrides or []),
                           duration, mode=mode, record_dir=run_dir, ground_truth=ground_truth,
-                          adaptive_state=bool(controller.labels()), reference=reference,
+                          adaptive_state=kind.has_estimates, reference=reference,
                           node_params=node_params, priority=priority, sim_stats=sim_stats)
     env = node_env(env_domain_id, logdir)
     names = node_names(record, reference)
@@ -306,9 +323,11 @@ def launch(scenario: str = 'ros', overrides: list[str] | None = None, duration: 
             if all(codes[n] is not None for n in finishers):
                 break
             if progress is not None:
-                t_sim = _sim_progress(logdir / 'sim_robot.log')
+                t_sim, waits = _sim_progress(logdir / 'sim_robot.log')
                 if t_sim is not None:
                     progress(t_sim, duration)
+                elif hasattr(progress, 'status'):
+                    progress.status(_starting(time.monotonic() - t0, waits))
             time.sleep(0.05)                           # polling process exit, not discovery
         else:
             timed_out = True
