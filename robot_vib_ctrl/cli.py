@@ -173,11 +173,12 @@ def cmd_ros(args) -> int:
     if not res.ok:
         print(failure_report(res), file=sys.stderr)
     if res.run_dir is not None and (res.ok or res.returncodes.get('recorder') == 0):
-        from .analysis.runs import file_metrics, load_run
+        from .analysis.runs import load_run
+        from .core.results import run_metrics
         from .metrics import format_metrics
         from .recording import RunFileError
         try:
-            metrics = file_metrics(load_run(res.run_dir))
+            metrics = run_metrics(load_run(res.run_dir))
         except (RunFileError, KeyError, ValueError) as exc:
             print(f'the run file cannot be read ({exc})', file=sys.stderr)
         else:

@@ -8,13 +8,12 @@ The run file holds the same topics and message types as a ROS recording
 import datetime as _dt
 import json
 from pathlib import Path
-from typing import Any
 
 from . import topics as T
-from .core.closed_loop import RunResult, simulate
+from .core.closed_loop import simulate
+from .core.results import run_metrics, RunData
 from .core.scenario import load_scenario, run_metadata
 from .core.sim import Measurement
-from .metrics import tracking_metrics
 from .recording import RunWriter
 from .stamps import seconds_to_ns
 
@@ -54,20 +53,9 @@ def default_run_dir(config: str, seed: int) -> Path:
     return path
 
 
-def run_metrics(result: RunResult) -> dict[str, Any]:
-    """Metrics of Sec. V.1 plus the rates used, from an in-memory run."""
-    m = tracking_metrics(result.t, result.x - result.x_des, result.qd_c)
-    info = result.info
-    m.update(mode=info['mode'], physics_rate=1.0 / info['physics_dt'],
-             control_rate=(1.0 / info['physics_dt'] if info['mode'] == 'continuous'
-                           else info['control_rate']),
-             delay_periods=info['delay_periods'], seed=info['seed'])
-    return m
-
-
 def run_scenario(config: str, overrides: list[str] | None = None, *, seed: int | None = None,
                  out: Path | None = None, record: bool = True, ground_truth: bool = True,
-                 overwrite: bool = False, progress=None) -> tuple[RunResult, dict, Path | None]:
+                 overwrite: bool = False, progress=None) -> tuple[RunData, dict, Path | None]:
     """
     Load, simulate and record a scenario.
 

@@ -11,7 +11,8 @@ import pytest
 from robot_vib_ctrl import topics as T
 from robot_vib_ctrl.analysis import plots
 from robot_vib_ctrl.analysis.report import make_report
-from robot_vib_ctrl.analysis.runs import differing_settings, file_metrics, load_run
+from robot_vib_ctrl.analysis.runs import differing_settings, load_run
+from robot_vib_ctrl.core.results import run_metrics
 from robot_vib_ctrl.metrics import tracking_metrics
 from robot_vib_ctrl.recording import RunFileError, RunWriter
 
@@ -77,7 +78,7 @@ def synthetic_run(path, *, ground_truth=True, estimates=True, varrho2=0.5, T_end
 
 def test_metrics_known_answers(tmp_path):
     r = load_run(synthetic_run(tmp_path / 'a'))
-    m = file_metrics(r)
+    m = run_metrics(r)
     assert m['max_err_transient'] == pytest.approx([0.1, 0.0, 1e-3])
     assert m['max_err_steady'] == pytest.approx([0.1 * np.exp(-4.0), 0.0, 1e-3], rel=1e-9)
     assert m['max_cmd'] == pytest.approx([14.0] * 5)
@@ -152,7 +153,7 @@ def test_realtime_tick_stats_known_answers(tmp_path, batch):
     r = load_run(synthetic_run(tmp_path / 'rt', T_end=3.0,
                                extra=lambda w: write_tick_stats(w, tick_stats(), batch)))
     np.testing.assert_array_equal(r.tick_stats['t'], tick_stats()['t'])
-    m = file_metrics(r)
+    m = run_metrics(r)
     assert m['measured_ticks'] == 250
     assert m['fresh_ratio'] == 0.8                                 # 50 of 250 stale
     assert m['command_age_s'] == {'p50': 1e-3, 'p99': 11e-3, 'max': 11e-3}

@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 
 from robot_vib_ctrl import topics as T
+from robot_vib_ctrl.analysis.runs import load_run
 from robot_vib_ctrl.core.closed_loop import simulate
+from robot_vib_ctrl.core.results import run_metrics
 from robot_vib_ctrl.core.scenario import load_scenario
 from robot_vib_ctrl.core.sim import SimRobot
 from robot_vib_ctrl.metrics import tracking_metrics
@@ -102,6 +104,13 @@ def test_run_file_holds_every_topic_and_same_metrics(tmp_path):
     assert json.loads(meta['sim_robot'])['inner_loop']['type'] == 'pi'
     segs = run.get(T.ADAPTIVE_STATE).labels
     assert [s[0] for s in segs] == ['theta_hat', 'beta_hat', 'Theta_hat', 'Upsilon_hat']
+    # one container, one metrics function: the file read back gives the run's own numbers
+    back = load_run(out)
+    assert back.labels == result.labels and back.joints == result.joints
+    assert np.array_equal(back.c, result.c) and back.modes == result.modes
+    assert np.array_equal(back.xd_des, result.xd_des) and np.array_equal(back.x_true,
+                                                                          result.x_true)
+    assert run_metrics(back) == metrics
     # refuses to overwrite a run
     with pytest.raises(ValueError, match='not empty'):
         run_scenario('ros', ['run.duration=0.1'], out=out)

@@ -61,14 +61,14 @@ def commands(runs, labels=None, axes=None):
     """Figs. 4/6/9: joint velocity commands qd_ci(t), one panel per joint."""
     runs = _runs(runs)
     labels = _labels(runs, labels)
-    n = len(runs[0].names)
+    n = len(runs[0].joints)
     if axes is None:
         fig, axes = plt.subplots(n, 1, figsize=(8, 1.6 * n + 1), sharex=True)
     fig = axes[0].figure
     for i, ax in enumerate(axes):
         for r, lab in zip(runs, labels, strict=True):
             ax.plot(r.t_cmd, r.qd_c[:, i], lw=0.8, label=lab)
-        ax.set_ylabel(f'{runs[0].names[i]}\n[rad/s]', fontsize=8)
+        ax.set_ylabel(f'{runs[0].joints[i]}\n[rad/s]', fontsize=8)
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7)
     axes[-1].set_xlabel('t [s]')

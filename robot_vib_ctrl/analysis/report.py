@@ -13,9 +13,10 @@ import time
 import matplotlib.pyplot as plt
 from tqdm import tqdm
 
+from ..core.results import run_metrics
 from ..recording import RunFileError
 from . import plots
-from .runs import differing_settings, file_metrics, load_run
+from .runs import differing_settings, load_run
 
 
 def _vec(v):
@@ -86,7 +87,7 @@ def make_report(paths, out_dir, labels=None, progress=True, sources=None, start=
     labels = labels or (differing_settings(runs) if len(runs) > 1 else [runs[0].label])
     for r, lab in zip(runs, labels, strict=True):
         r.label = lab
-    metrics = {r.label: file_metrics(r) for r in runs}
+    metrics = {r.label: run_metrics(r) for r in runs}
     (out / 'metrics.json').write_text(json.dumps(metrics, indent=2))
     figures = [('tracking_errors.png', 'Tracking errors (Figs. 3, 5, 8)',
                 lambda: plots.tracking_errors(runs)),

@@ -5,7 +5,6 @@ Works for offline runs and for ROS recordings alike: task-space signals are pair
 joint states by header stamp, commands keep their own (log) time axis.
 """
 
-from dataclasses import dataclass, field
 import json
 from pathlib import Path
 
@@ -13,54 +12,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import topics as T
-from ..core.tick_stats import tick_stats_metrics
-from ..metrics import tracking_metrics
+from ..core.results import RunData
 from ..recording import read_run, RunFileError
 from ..stamps import seconds_to_ns  # the robot's own summary: report == sim
 
 FloatArray = NDArray[np.float64]
 
 REQUIRED = (T.JOINT_STATES, T.COMMANDS, T.EE_POSITION, T.X_DES)
-
-
-@dataclass
-class RunData:
-    """
-    Signals of one run.
-
-    ``t`` (N,) are the joint-state stamps [s]; ``q``, ``qd``, ``effort`` (N, n); ``x``,
-    ``x_des`` (N, 3) paired to ``t`` by stamp (NaN where a sample is missing); ``t_cmd`` (M,)
-    and ``qd_c`` (M, n) the commands on their own time axis; ``xi`` (K, 3) at ``t_xi`` when the
-    run holds ground truth (else None); ``estimates`` maps segment label to (N_c, size) at
-    ``t_est``; ``config`` is the run's configuration (section -> dict) from MCAP metadata;
-    ``missing`` lists what the file lacks; ``tick_stats`` maps the segments of
-    ``/sim_robot/tick_stats`` (``t``, ``fresh``, ``command_age``, ``tick_interval``) to (M,)
-    arrays over the measured ticks of a realtime run (empty for lockstep and offline runs).
-    """
-
-    path: Path
-    label: str
-    names: list
-    t: FloatArray
-    q: FloatArray
-    qd: FloatArray
-    effort: FloatArray
-    x: FloatArray
-    x_des: FloatArray
-    t_cmd: FloatArray
-    qd_c: FloatArray
-    t_xi: FloatArray | None = None
-    xi: FloatArray | None = None
-    t_est: FloatArray | None = None
-    estimates: dict = field(default_factory=dict)
-    config: dict = field(default_factory=dict)
-    missing: list = field(default_factory=list)
-    tick_stats: dict = field(default_factory=dict)
-
-    @property
-    def x_tilde(self) -> FloatArray:
-        """Task-space error x - x_des, (N, 3) [m]."""
-        return self.x - self.x_des
 
 
 def _paired(t_ref_ns: np.ndarray, td) -> FloatArray:
@@ -129,55 +87,35 @@ def load_run(path, label: str | None = None, start: float | None = None,
             except ValueError:
                 config[key] = {}
     absent = [] if meta else ['run configuration (MCAP metadata)']
-    data = RunData(Path(path), label or Path(path).name, list(js.names), js.stamp,
-                   js['position'], js['velocity'], js['effort'],
-                   _paired(t_ns, run.get(T.EE_POSITION)), _paired(t_ns, run.get(T.X_DES)),
-                   cmd.t, cmd['data'], config=config, missing=absent)
+
+    def paired(topic):
+        """Return a stamped 3-vector topic at the joint-state stamps (NaN without it)."""
+        if topic in run.topics and len(run.topics[topic]):
+            return _paired(t_ns, run.get(topic))
+        return np.full((len(t_ns), 3), np.nan)
+    data = RunData(js.stamp, js['position'], js['velocity'], js['effort'],
+                   paired(T.EE_POSITION), paired(T.X_DES), paired(T.XD_DES), cmd.t,
+                   cmd['data'], joints=list(js.names), label=label or Path(path).name,
+                   path=Path(path), config=config, missing=absent)
     if T.GT_BASE_ACCELERATION in run.topics and len(run.topics[T.GT_BASE_ACCELERATION]):
         gt = run.get(T.GT_BASE_ACCELERATION)
         data.t_xi, data.xi = gt.stamp, gt['data']
+        data.x_true = paired(T.GT_EE_POSITION) if T.GT_EE_POSITION in run.topics else None
     else:
         data.missing.append('ground truth (base acceleration xi)')
     if T.ADAPTIVE_STATE in run.topics and run.topics[T.ADAPTIVE_STATE].fields:
         est = run.get(T.ADAPTIVE_STATE)
         data.t_est = est.t
+        data.labels = list(est.labels)
         data.estimates = {lab: est.segment(lab) for lab, _ in est.labels}
     else:
         data.missing.append('adaptive estimates')
+    if T.ROBOT_MODE in run.topics and run.topics[T.ROBOT_MODE].messages:
+        modes = run.get(T.ROBOT_MODE)
+        data.modes = [(float(t), m.data) for t, m in zip(modes.t, modes.messages, strict=True)]
     if T.TICK_STATS in run.topics and len(run.topics[T.TICK_STATS]):
         data.tick_stats = _tick_stats(path, run.get(T.TICK_STATS))
     return data
-
-
-def file_metrics(r: RunData) -> dict:
-    """
-    Metrics of a run: those of :func:`tracking_metrics`, command smoothness, estimates' finals.
-
-    ``max_cmd_step`` is max |qd_c(k) - qd_c(k-1)| per joint over consecutive commands
-    (one control period apart); ``control_period`` the median command spacing.  A realtime run
-    (with ``/sim_robot/tick_stats``) also gets those of :func:`tick_stats_metrics`.
-    """
-    ok = np.all(np.isfinite(r.x_tilde), axis=1)
-    m = tracking_metrics(r.t[ok], r.x_tilde[ok], _at(r.t[ok], r.t_cmd, r.qd_c))
-    m['samples'] = int(ok.sum())
-    m['missing_samples'] = int((~ok).sum())
-    if len(r.t_cmd) > 1:
-        m['max_cmd_step'] = np.abs(np.diff(r.qd_c, axis=0)).max(axis=0).tolist()
-        m['control_period'] = float(np.median(np.diff(r.t_cmd)))
-    m['final_estimates'] = {k: v[-1].tolist() for k, v in r.estimates.items()}
-    if 'Theta_hat' in r.estimates:
-        m['final_estimates']['|Theta_hat|'] = float(np.linalg.norm(r.estimates['Theta_hat'][-1]))
-    m['missing'] = list(r.missing)
-    if r.tick_stats:
-        s = r.tick_stats
-        m.update(tick_stats_metrics(s['t'], s['fresh'], s['command_age'], s['tick_interval']))
-    return m
-
-
-def _at(t: FloatArray, t_src: FloatArray, v: FloatArray) -> FloatArray:
-    """Zero-order-hold samples of ``v(t_src)`` at times ``t`` (first sample before the start)."""
-    idx = np.clip(np.searchsorted(t_src, t + 1e-12, side='right') - 1, 0, len(t_src) - 1)
-    return v[idx]
 
 
 def differing_settings(runs: list[RunData]) -> list[str]:

@@ -14,7 +14,6 @@ Two ways to run a scenario (``run.mode``):
   is no command stream, hence no firmware: ``sim_robot.limits`` is refused in this mode.
 """
 
-from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Protocol, Sequence
 
 import numpy as np
@@ -23,7 +22,9 @@ from numpy.typing import NDArray
 from .controllers import make_controller
 from .plant import ROSENBROCK2_GAMMA, rosenbrock2_step
 from .reference import make_reference
+from .results import RunData
 from .robot_interface import RobotInterface
+from .scenario import SECTIONS
 from .schema import Section
 from .sim import Measurement, SimRobot
 
@@ -39,32 +40,6 @@ class Sink(Protocol):
              c: FloatArray) -> None: ...
 
     def mode(self, t: float, mode: str) -> None: ...
-
-
-@dataclass
-class RunResult:
-    """
-    Recorded signals of one run, sampled at the record times ``t`` (shape (N,)).
-
-    Arrays are (N, k): q, qd, effort (n); qd_c (n, the command published at t); x, x_true,
-    x_des, xd_des, xi (3); c (flat estimates, labelled by ``labels``).
-    """
-
-    t: FloatArray
-    q: FloatArray
-    qd: FloatArray
-    effort: FloatArray
-    qd_c: FloatArray
-    x: FloatArray
-    x_true: FloatArray
-    x_des: FloatArray
-    xd_des: FloatArray
-    xi: FloatArray
-    c: FloatArray
-    labels: list
-    info: dict = field(default_factory=dict)
-    #: the robot mode (``/sim_robot/robot_mode``) at t = 0 and each change: (t [s], mode)
-    modes: list = field(default_factory=list)
 
 
 class _Recorder:
@@ -85,9 +60,16 @@ class _Recorder:
         if self.sink is not None:
             self.sink.tick(m, u, x_des, xd_des, c)
 
-    def result(self, labels, info, modes=()) -> RunResult:
-        return RunResult(**{k: v[:self.k] for k, v in self.cols.items()}, labels=labels,
-                         info=info, modes=list(modes))
+    def result(self, labels, info, config, modes=()) -> RunData:
+        a = {k: v[:self.k] for k, v in self.cols.items()}
+        offsets = np.cumsum([0] + [size for _, size in labels])
+        estimates = {label: a['c'][:, offsets[i]:offsets[i + 1]]
+                     for i, (label, _) in enumerate(labels)}
+        return RunData(a['t'], a['q'], a['qd'], a['effort'], a['x'], a['x_des'], a['xd_des'],
+                       a['t'], a['qd_c'], x_true=a['x_true'], t_xi=a['t'], xi=a['xi'],
+                       t_est=a['t'], estimates=estimates, labels=list(labels),
+                       joints=list(info['joints']), config=config, modes=list(modes),
+                       info=info)
 
 
 def run_settings(run: Mapping[str, Any]) -> dict:
@@ -103,7 +85,7 @@ def run_settings(run: Mapping[str, Any]) -> dict:
 def simulate(scenario: Mapping[str, Mapping[str, Any]], *, seed: int | None = None,
              sink: Sink | None = None,
              progress: Callable[[float, float], None] | None = None,
-             resets: Sequence[float] = ()) -> RunResult:
+             resets: Sequence[float] = ()) -> RunData:
     """
     Run a loaded scenario (see :func:`robot_vib_ctrl.core.scenario.load_scenario`).
 
@@ -123,6 +105,9 @@ def simulate(scenario: Mapping[str, Mapping[str, Any]], *, seed: int | None = No
 
     """
     settings = run_settings(scenario.get('run', {}))
+    config = {sec: dict(scenario.get(sec) or {}) for sec in SECTIONS}
+    if seed is not None:
+        config['sim_robot']['seed'] = int(seed)
     ctrl = make_controller(scenario['controller'])
     ref = make_reference(scenario.get('reference', {}))
     params = scenario['sim_robot']
@@ -130,7 +115,8 @@ def simulate(scenario: Mapping[str, Mapping[str, Any]], *, seed: int | None = No
         robot = RobotInterface(params, 1.0 / settings['control_rate'],
                                delay_periods=settings['delay_periods'], seed=seed)
         _check_joints(ctrl, robot)
-        return _run_sampled(robot, ctrl, ref, settings, sink, progress, sorted(resets))
+        return _run_sampled(robot, ctrl, ref, settings, config, sink, progress,
+                            sorted(resets))
     if not ctrl.continuous_time:
         raise ValueError(ctrl.SAMPLED_ONLY)
     if params.get('limits') is not None:
@@ -141,7 +127,7 @@ def simulate(scenario: Mapping[str, Mapping[str, Any]], *, seed: int | None = No
                          'continuous mode)')
     robot = SimRobot(params, seed)
     _check_joints(ctrl, robot)
-    return _run_continuous(robot, ctrl, ref, settings, sink, progress)
+    return _run_continuous(robot, ctrl, ref, settings, config, sink, progress)
 
 
 def _check_joints(ctrl, robot) -> None:
@@ -175,8 +161,8 @@ class _Modes(list):
                 self.sink.mode(t, mode)
 
 
-def _run_sampled(robot: RobotInterface, ctrl, ref, s: dict, sink, progress,
-                 resets: list) -> RunResult:
+def _run_sampled(robot: RobotInterface, ctrl, ref, s: dict, config: dict, sink, progress,
+                 resets: list) -> RunData:
     T = robot.period
     N = int(round(s['duration'] / T))
     every = max(1, int(round(s['control_rate'] / s['record_rate'])))
@@ -214,10 +200,11 @@ def _run_sampled(robot: RobotInterface, ctrl, ref, s: dict, sink, progress,
         if progress and k % report == 0:
             progress(robot.t, s['duration'])
     return rec.result(ctrl.labels(), _info(robot.sim, ctrl, s, firmware=robot.stats(),
-                                           resets=done_resets), modes)
+                                           resets=done_resets), config, modes)
 
 
-def _run_continuous(robot: SimRobot, ctrl, ref, s: dict, sink, progress) -> RunResult:
+def _run_continuous(robot: SimRobot, ctrl, ref, s: dict, config: dict, sink,
+                    progress) -> RunData:
     if robot.noise_std:
         raise ValueError('parameter tracker.noise_std must be 0 in run.mode continuous (the law '
                          'is evaluated inside the integrator, on the exact x)')
@@ -264,4 +251,5 @@ def _run_continuous(robot: SimRobot, ctrl, ref, s: dict, sink, progress) -> RunR
         if progress and k % report == 0:
             progress(t, s['duration'])
     robot.set_state(N * h, y[:nP], last['u'])
-    return rec.result(ctrl.labels(), _info(robot, ctrl, s, rosenbrock2_gamma=ROSENBROCK2_GAMMA))
+    return rec.result(ctrl.labels(), _info(robot, ctrl, s, rosenbrock2_gamma=ROSENBROCK2_GAMMA),
+                      config)
