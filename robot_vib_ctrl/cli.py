@@ -3,7 +3,8 @@ Command line of robot_vib_ctrl (``robot_vib_ctrl <command>`` or ``python -m robo
 
 Commands: ``run`` (a scenario offline, recorded to a run file, metrics printed), ``ros`` (the
 same over ROS 2, one process per node), ``report`` (metrics and figures of run files),
-``recover`` (salvage a killed recording), ``reproduce`` (the Sec. V.1 tables) and ``urdf``.
+``recover`` (salvage a killed recording), ``reproduce`` (the Sec. V.1 tables), ``params`` (the
+parameter schema) and ``urdf``.
 """
 
 import argparse
@@ -90,6 +91,13 @@ def cmd_urdf(args) -> int:
     from .core.scenario import load_scenario
     sc = load_scenario(args.config)
     sys.stdout.write(to_urdf(RobotDescription.from_mapping(section(sc['sim_robot'], 'robot'))))
+    return 0
+
+
+def cmd_params(args) -> int:
+    """Print the parameter schema as Markdown (docs/parameters.md holds all of it)."""
+    from .core.schema import markdown
+    sys.stdout.write(markdown(args.tables))
     return 0
 
 
@@ -237,6 +245,11 @@ def build_parser() -> argparse.ArgumentParser:
     u = sub.add_parser('urdf', help="print the URDF of a scenario's robot")
     u.add_argument('config', nargs='?', default='paper')
     u.set_defaults(func=cmd_urdf)
+    pa = sub.add_parser('params', help='every parameter: type, default, range, unit, equation')
+    pa.add_argument('tables', nargs='*', metavar='TABLE',
+                    help='sim_robot, controller, reference, run or node:<name> (sim_robot, '
+                         'controller, reference, recorder) [all]')
+    pa.set_defaults(func=cmd_params)
     add_ros_parser(sub)
     return p
 

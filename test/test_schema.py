@@ -23,9 +23,8 @@ from robot_vib_ctrl.core.scenario import load_scenario, resolve_config
                                'controller.varrho2?)'),
     ('sim_robot.inner_loop.Kd=100', 'unknown parameter sim_robot.inner_loop.Kd (did you mean '
                                     'sim_robot.inner_loop.K_d?)'),
-    ('run.control_rte=500', 'unknown parameter run.control_rate'.replace('control_rate',
-                                                                          'control_rte')
-     + ' (did you mean run.control_rate?)'),
+    ('run.control_rte=500', 'unknown parameter run.control_rte (did you mean '
+                            'run.control_rate?)'),
     ('reference.zzz=1', 'unknown parameter reference.zzz'),
     ('controller.varrho2=0', 'parameter controller.varrho2 must be > 0, got 0'),
     ('controller.rbf.nodes=2.5', 'parameter controller.rbf.nodes must be an integer, got 2.5'),
@@ -126,3 +125,21 @@ def test_descriptions_read_like_a_datasheet():
     assert schema.SIM_ROBOT['physics_dt'].describe() == ('integration step of (1) with the '
                                                          'hidden loop [s] (> 0; default 0.001)')
     assert schema.RUN['delay_periods'].range_text() == 'in [0, 1]'
+
+
+def test_docs_parameters_md_is_the_schema():
+    """docs/parameters.md holds ``robot_vib_ctrl params`` verbatim: regenerate it on a change."""
+    from pathlib import Path
+    doc = (Path(__file__).parents[1] / 'docs' / 'parameters.md').read_text()
+    assert schema.markdown() in doc, 'docs/parameters.md is stale: robot_vib_ctrl params'
+    for name in [*schema.TABLES, *schema.NODES]:
+        assert f'`{name}`' in doc
+
+
+def test_params_command_prints_tables_and_names_a_wrong_one(capsys):
+    from robot_vib_ctrl.cli import main
+    assert main(['params', 'node:controller']) == 0
+    out = capsys.readouterr().out
+    assert out.startswith('## Node `controller`') and '| `state_timeout` | float | `0.1` |' in out
+    assert main(['params', 'contoller']) == 2
+    assert "no parameter table 'contoller' (did you mean controller?)" in capsys.readouterr().err

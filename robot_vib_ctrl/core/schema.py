@@ -6,7 +6,8 @@ equation, and whether it may change while a node runs.  The core reads its param
 it (:meth:`Section.scalar`, :meth:`Section.vector`, :meth:`Section.get`), so defaults and ranges
 live here only; :func:`check_scenario` refuses unknown keys (naming the nearest valid one),
 values of the wrong type, out of range or not among the choices, offline and over ROS alike;
-the ROS layer turns the same entries into parameter descriptors.
+the ROS layer turns the same entries into parameter descriptors.  :data:`NODES` holds each
+node's own parameters (mode, periods, watchdog...), declared from here too.
 
 Keys are dotted (``rbf.nodes``, ``inner_loop.K_d``), as ROS names nested YAML keys.  Types:
 
@@ -267,6 +268,115 @@ RUN = {
 
 TABLES = {'sim_robot': SIM_ROBOT, 'controller': CONTROLLER, 'reference': REFERENCE, 'run': RUN}
 
+# ------------------------------------------------------------------ each node's own parameters
+# Not part of a scenario: how a node runs.  A default of None is derived by the node (from the
+# scenario, or a list of the topic layer), as the doc says.  ``writable`` ones may be set while
+# the node runs.
+_PERIOD = {'unit': 's', 'low': 1e-5, 'high': 1.0}
+_READ_ONLY_SCENARIO = {
+    'scenario': Param('str', 'ros', 'shipped scenario name (paper, ros) or path of a scenario '
+                      'YAML file'),
+    'overrides': Param('strs', [], 'section.key=value overrides applied to the scenario'),
+}
+_COMMON = {
+    'mode': Param('str', 'lockstep', "'lockstep': the simulation advances one control period "
+                  "per command (as fast as the machine allows, exact); 'realtime': on a "
+                  'wall-clock timer', choices=('lockstep', 'realtime')),
+    'realtime_priority': Param('int', 0, 'SCHED_FIFO priority of all threads of the node '
+                               '(1..99; 0: normal scheduling)', low=0, high=99),
+}
+_STATS = Param('str', '', "write timing statistics and rejection counters as JSON here at exit "
+               "('': no)")
+
+SIM_ROBOT_NODE = {
+    **_READ_ONLY_SCENARIO, **_COMMON,
+    'control_period': _f(None, 'command period: one command is held (zero-order hold) for this '
+                         "long; a multiple of the internal integration step (default: 1 / the "
+                         "scenario's run.control_rate)", **_PERIOD),
+    'delay_periods': Param('int', None, "lockstep: 0 applies the command of tick k during "
+                           '[t_k, t_k+1); 1 applies the previous one (one period of transport '
+                           "delay, zero before the first) (default: the scenario's "
+                           'run.delay_periods)', low=0, high=1),
+    'duration': _f(None, "simulated seconds to run, then the node exits (default: the "
+                   "scenario's run.duration; 0: run until stopped)", 's', low=0.0, high=1e9),
+    'min_subscribers': Param('int', 1, 'tick 0 waits until /joint_states and /ee_position have '
+                             'this many subscribers (e.g. 2: controller and recorder)', low=0,
+                             high=1000),
+    'watchdog_timeout': _f(0.05, 'command watchdog, armed by the first valid command: '
+                           'realtime, wall time since the last valid command; lockstep, wall '
+                           'time waiting for the command of the current tick. On expiry the '
+                           'robot decelerates, brakes and faults (0: off). While RUNNING not '
+                           'below 2 control periods (at least 0.01 s)', 's', low=0.0,
+                           high=60.0, writable=True),
+    'decel_limit': _f(20.0, 'deceleration of a stop on the fastest joint (watchdog, strict '
+                      'limits)', 'rad/s^2', low=1e-3, high=1e6),
+    'stats_file': _STATS,
+    'wait_for_clock_subscriber': Param('bool', True, 'tick 0 also waits for a /clock '
+                                       'subscriber (the reference node); false when the '
+                                       'controller evaluates the reference itself'),
+    'publish_ground_truth': Param('bool', False, 'also publish ground truth on '
+                                  '/sim_robot/ground_truth/* (never seen by a controller)'),
+    'joints': Param('strs', None, 'joint names, in the order of /joint_states and of the '
+                    'commands (from the hidden robot model)'),
+}
+
+CONTROLLER_NODE = {
+    **_READ_ONLY_SCENARIO, **_COMMON,
+    'reference': Param('str', 'topics', "'topics': x_des, xd_des from /x_des, /xd_des (the "
+                       "reference node); 'internal': evaluate the scenario's reference at the "
+                       'joint-state stamp', choices=('topics', 'internal')),
+    'control_period': _f(None, "sampling period of the adaptive laws (the robot's command "
+                         "period; default: 1 / the scenario's run.control_rate)", **_PERIOD),
+    'state_timeout': _f(0.1, 'realtime: command zero velocity once the newest /joint_states is '
+                        'older than this (wall time; 0: off)', 's', low=0.0, high=60.0),
+    'stats_file': _STATS,
+    'joints': Param('strs', None, 'joint names: the order of the published commands; '
+                    '/joint_states is matched to them by name (from controller.robot.joints)'),
+}
+
+REFERENCE_NODE = {
+    **_READ_ONLY_SCENARIO, **_COMMON,
+    'control_period': _f(None, 'lockstep: the reference of t + control_period is published on '
+                         "/clock = t (default: 1 / the scenario's run.control_rate)",
+                         **_PERIOD),
+    'lookahead': Param('int', 20, 'lockstep: on /clock = t publish the reference of every tick '
+                       'up to t + lookahead control periods (a clicked goal then starts that '
+                       'much later)', low=1, high=90),
+    'read_period': _f(0.005, 'lockstep: take the /clock messages every this many wall seconds, '
+                      'at once (0: at every message); keep it below lookahead x '
+                      'control_period', 's', low=0.0, high=1.0),
+}
+
+RECORDER_NODE = {
+    'realtime_priority': _COMMON['realtime_priority'],
+    'output': Param('str', REQUIRED, 'run directory to write (rosbag2 layout, one MCAP file)'),
+    'topics': Param('strs', None, 'topics to record, with /joint_states (types from '
+                    'robot_vib_ctrl.topics; default: every topic of a run)'),
+    'lockstep': Param('bool', True, 'log the i-th unstamped message at the i-th /joint_states '
+                      'stamp (lockstep protocol); else at the latest one'),
+    'stop_after': _f(0.0, 'exit once every topic reached this simulation time (0: record '
+                     'until stopped)', 's', low=0.0, high=1e9),
+    'grace': _f(5.0, 'wall seconds to wait for the other topics once /joint_states reached '
+                'stop_after', 's', low=0.0, high=3600.0),
+    'read_period': _f(0.02, 'lockstep: take what arrived every this many wall seconds, one '
+                      'wake-up for many messages (they wait in the DDS reader history; 0: '
+                      'wake up at every message). Realtime logs unstamped messages at the '
+                      'newest joint state: it reads at once (a wake-up costs more CPU than a '
+                      'message: bench/bench_dds.py)', 's', low=0.0, high=1.0),
+    'wait_for': Param('strs', [], 'latched topics whose first message must be in before '
+                      '/joint_states is recorded (so it is logged at t = 0, e.g. '
+                      '/sim_robot/robot_mode)'),
+    'discovery_timeout': _f(20.0, 'wall seconds to wait for a publisher on every topic before '
+                            'listening to /joint_states anyway', 's', low=0.0, high=3600.0),
+    'scenario': Param('str', '', 'scenario the run was started with, stored in the run file '
+                      '(empty: none)'),
+    'overrides': Param('strs', [], 'its section.key=value overrides'),
+}
+
+#: node name -> its own parameters
+NODES = {'sim_robot': SIM_ROBOT_NODE, 'controller': CONTROLLER_NODE,
+         'reference': REFERENCE_NODE, 'recorder': RECORDER_NODE}
+
 
 def flatten(mapping: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
     """Nested mapping -> ``{'a.b': value}`` (the names ROS gives nested YAML keys)."""
@@ -443,3 +553,48 @@ class Section:
     def scalar(self, p: Mapping[str, Any], key: str, default=None) -> float:
         """``key`` as one float, range-checked."""
         return float(self.vector(p, key, 1, broadcast=False, default=default)[0])
+
+
+def _cell(text: str) -> str:
+    return text.replace('|', '\\|')
+
+
+def markdown(names=None) -> str:
+    """
+    Return the schema as Markdown tables, one per section and per node.
+
+    ``names``: ``sim_robot``, ``controller``, ``reference``, ``run`` (the scenario sections)
+    or ``node:<name>`` (a node's own parameters); default all.  ``docs/parameters.md`` is this
+    text (``robot_vib_ctrl params``).
+    """
+    every = [*TABLES, *(f'node:{n}' for n in NODES)]
+    names = every if not names else list(names)
+    for name in names:
+        if name not in every:
+            near = difflib.get_close_matches(name, every, n=1, cutoff=0.5)
+            raise ValueError(f'no parameter table {name!r}' +
+                             (f' (did you mean {near[0]}?)' if near else '') +
+                             f'; tables: {", ".join(every)}')
+    out = []
+    for name in names:
+        node = name.startswith('node:')
+        table = NODES[name[5:]] if node else TABLES[name]
+        title = (f'Node `{name[5:]}`: its own parameters' if node else
+                 f'Scenario section `{name}`')
+        out += [f'## {title}', '', '| key | type | default | range | unit | writable | eq. | '
+                'meaning |', '|---|---|---|---|---|---|---|---|']
+        for key, spec in table.items():
+            dflt = spec.default
+            dflt = 'required' if dflt is REQUIRED else 'derived' if dflt is None else \
+                f'`{dflt!r}`'
+            if spec.by_type:
+                dflt += ''.join(f'; {t}: `{v!r}`' for t, v in spec.by_type.items())
+            doc = spec.doc + (f' ({", ".join(spec.applies_to)} only)' if spec.applies_to and
+                              len(spec.applies_to) < 3 else '')
+            rng = spec.range_text() if not spec.choices else \
+                ', '.join(f'`{c}`' for c in spec.choices)
+            out.append(f'| `{key}` | {spec.type} | {_cell(dflt)} | {_cell(rng)} | '
+                       f'{spec.unit} | {"yes" if spec.writable else ""} | '
+                       f'{" ".join(spec.eq)} | {_cell(doc)} |')
+        out.append('')
+    return '\n'.join(out)

@@ -33,7 +33,7 @@ from typing import Any, Mapping
 import numpy as np
 from numpy.typing import NDArray
 
-from .schema import Section, SIM_ROBOT
+from .schema import NODES, Section, SIM_ROBOT
 
 FloatArray = NDArray[np.float64]
 
@@ -68,7 +68,7 @@ class LimitPolicy(StrEnum):
 DEFAULT_VELOCITY = SIM_ROBOT['limits.velocity'].default
 DEFAULT_ACCELERATION = SIM_ROBOT['limits.acceleration'].default
 #: deceleration of a stop on the fastest joint [rad/s^2]
-DEFAULT_DECEL_LIMIT = 20.0
+DEFAULT_DECEL_LIMIT = NODES['sim_robot']['decel_limit'].default
 #: a joint slower than this [rad/s] counts as at rest (reset); above the joint motion that the
 #: base vibration of the shipped scenarios causes in an arm holding still (~0.07 rad/s)
 REST_VELOCITY = 0.2

@@ -40,7 +40,6 @@ from . import conversions as cv
 from .parameters import SectionParameters
 from .runtime import (
     COMMAND_QOS,
-    descriptor,
     LOCKSTEP_SUB_QOS,
     NodeError,
     PackageNode,
@@ -68,13 +67,7 @@ class ControllerNode(PackageNode):
         from ..core.reference import make_reference
         scenario = self.declare_scenario()
         self.mode = self.declare_mode()
-        self.reference = self.declare_parameter('reference', 'topics', descriptor(
-            "'topics': x_des, xd_des from /x_des, /xd_des (the reference node); 'internal': "
-            "evaluate the scenario's reference at the joint-state stamp", read_only=True,
-            constraints="'topics' or 'internal'")).value
-        if self.reference not in ('topics', 'internal'):
-            raise NodeError("parameter reference must be 'topics' or 'internal', got "
-                            f'{self.reference!r}')
+        self.reference = self.declare_own('reference')
         self._params = SectionParameters(self, scenario.get('controller', {}), 'controller',
                                          on_change=self._on_gains)
         try:
@@ -85,19 +78,10 @@ class ControllerNode(PackageNode):
         except ValueError as exc:
             raise NodeError(f'invalid scenario: {exc}') from None
         self.joints = tuple(self._ctrl.joints)
-        self.declare_parameter('joints', list(self.joints), descriptor(
-            'joint names: the order of the published commands; /joint_states is matched to '
-            'them by name', read_only=True))
-        self.period = self.declare_parameter('control_period', 1.0 / settings['control_rate'],
-                                             descriptor(
-            "sampling period of the adaptive laws [s] (the robot's command period)",
-            read_only=True, float_range=(1e-5, 1.0))).value
-        self.state_timeout = self.declare_parameter('state_timeout', 0.1, descriptor(
-            'realtime: command zero velocity once the newest /joint_states is older than '
-            'this [s] (wall time; 0: off)', read_only=True, float_range=(0.0, 60.0))).value
-        self.stats_file = self.declare_parameter('stats_file', '', descriptor(
-            "write the step and rejection counters as JSON here at exit ('': no)",
-            read_only=True)).value
+        self.declare_own('joints', list(self.joints))
+        self.period = self.declare_own('control_period', 1.0 / settings['control_rate'])
+        self.state_timeout = self.declare_own('state_timeout')
+        self.stats_file = self.declare_own('stats_file')
         self._warm_up()
         self._labels = self._ctrl.labels()
         self._order = cv.JointOrder(self.joints)

@@ -1,9 +1,11 @@
 """
-A scenario section as ROS parameters, from the core's schema.
+Parameters of the nodes, from the core's schema.
 
-The schema is :mod:`robot_vib_ctrl.core.schema`.  The parameters are declared with descriptors,
-loadable with ``--ros-args --params-file config/<scenario>.yaml`` (the scenario files are in
-the ``node: ros__parameters:`` form, nested keys become dotted names such as ``rbf.nodes``).
+The schema is :mod:`robot_vib_ctrl.core.schema`: a scenario section (:class:`SectionParameters`)
+and each node's own parameters (:func:`declare_node_parameter`, table
+:data:`~robot_vib_ctrl.core.schema.NODES`) are declared from it, with descriptors.  The
+scenario files load with ``--ros-args --params-file config/<scenario>.yaml`` (they are in the
+``node: ros__parameters:`` form, nested keys become dotted names such as ``rbf.nodes``).
 
 Precedence, lowest first: the ``scenario`` file, its ``overrides`` strings, then the node's ROS
 parameter overrides (``--params-file``, ``-p``).  Every key of the section's schema is declared,
@@ -12,15 +14,30 @@ describe`` documents all of them.  Types, ranges and choices are the schema's: a
 core would refuse is refused here with the same message, at start and at runtime.
 """
 
+import math
 import sys
 from typing import Any, Callable, Mapping
 
-from rcl_interfaces.msg import ParameterType, SetParametersResult
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    ParameterType,
+    SetParametersResult,
+)
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.parameter import Parameter
 
-from ..core.schema import check_section, check_value, flatten, Param, REQUIRED, TABLES, unflatten
-from .runtime import descriptor, given_overrides, NodeError
+from ..core.schema import (
+    check_section,
+    check_value,
+    flatten,
+    NODES,
+    Param,
+    REQUIRED,
+    TABLES,
+    unflatten,
+)
 
 _TYPES = {'float': ParameterType.PARAMETER_DOUBLE, 'int': ParameterType.PARAMETER_INTEGER,
           'bool': ParameterType.PARAMETER_BOOL, 'str': ParameterType.PARAMETER_STRING,
@@ -32,6 +49,21 @@ _PTYPES = {'float': Parameter.Type.DOUBLE, 'int': Parameter.Type.INTEGER,
 _ROS_TYPE = {'float': 'double', 'int': 'integer', 'bool': 'bool', 'str': 'string',
              'strs': 'string[]', 'floats': 'double or double[]',
              'str|floats': 'string, double or double[]'}
+_REFUSED = (InvalidParameterTypeException, InvalidParameterValueException, TypeError)
+
+
+class NodeError(RuntimeError):
+    """A fatal, user-facing error of a node: logged as one line, exit status 1."""
+
+
+def given_overrides(node) -> dict[str, Any]:
+    """
+    Return the node's ROS parameter overrides (``--params-file``, ``-p``), name -> value.
+
+    rclpy has no public accessor for the overrides a node was started with; it keeps them in
+    ``Node._parameter_overrides`` (name -> Parameter).  This is the one place that reads it.
+    """
+    return {name: p.value for name, p in (getattr(node, '_parameter_overrides', {}) or {}).items()}
 
 
 def _ros_range(spec: Param) -> tuple[float, float] | None:
@@ -43,7 +75,6 @@ def _ros_range(spec: Param) -> tuple[float, float] | None:
     """
     if spec.low is None and spec.high is None:
         return None
-    import math
     low = -sys.float_info.max if spec.low is None else float(spec.low)
     if spec.strict and spec.low is not None:
         low = math.nextafter(low, math.inf)
@@ -62,35 +93,73 @@ def _ros_value(value, spec: Param):
     return value
 
 
-def schema_descriptor(section: str, key: str, spec: Param):
-    """Return the ParameterDescriptor of one schema entry."""
-    dynamic = spec.type not in _TYPES
+def schema_descriptor(name: str, spec: Param) -> ParameterDescriptor:
+    """Return the ParameterDescriptor of one schema entry (``name``: its full name)."""
+    d = ParameterDescriptor(description=spec.describe(), read_only=not spec.writable,
+                            additional_constraints=f'type: {_ROS_TYPE[spec.type]}; {name}')
+    d.dynamic_typing = spec.type not in _TYPES
+    if not d.dynamic_typing:
+        d.type = _TYPES[spec.type]
     rng = _ros_range(spec) if spec.type in ('float', 'floats', 'int') else None
-    d = descriptor(spec.describe(), read_only=not spec.writable,
-                   type_=None if dynamic else _TYPES[spec.type],
-                   float_range=rng if spec.type in ('float', 'floats') else None,
-                   int_range=(int(max(rng[0], -2**62)), int(min(rng[1], 2**62)))
-                   if rng and spec.type == 'int' else None,
-                   constraints=f'type: {_ROS_TYPE[spec.type]}; {section}.{key}')
-    d.dynamic_typing = dynamic
+    if rng and spec.type == 'int':
+        d.integer_range = [IntegerRange(from_value=int(max(rng[0], -2**62)),
+                                        to_value=int(min(rng[1], 2**62)), step=1)]
+    elif rng:
+        d.floating_point_range = [FloatingPointRange(from_value=rng[0], to_value=rng[1],
+                                                     step=0.0)]
     return d
 
 
-def _refusal(node, where: str, key: str, spec: Param, exc: Exception) -> str:
+def _refusal(node, key: str, name: str, spec: Param, exc: Exception) -> str:
     """
-    Return the one line for a ROS override the declaration refused.
+    Return the one line for a ROS override of ``key`` (full name ``name``) that was refused.
 
     The line is the schema's own message (range, choices) where it has one, else the type ROS
     expected.
     """
     given = given_overrides(node).get(key)
     try:
-        check_value(f'{where}.{key}', spec, given)
+        check_value(name, spec, given)
     except ValueError as why:
         return str(why)
     kind = 'expecting' if isinstance(exc, InvalidParameterTypeException) else 'refused:'
-    return (f'parameter {key} of {where} must be {_ROS_TYPE[spec.type]}, got {given!r} '
+    return (f'parameter {name} must be {_ROS_TYPE[spec.type]}, got {given!r} '
             f'({kind} {type(exc).__name__})')
+
+
+def _declared_default(value, spec: Param):
+    """Return what ``declare_parameter`` gets: the value as ROS types it, else the type only."""
+    if value is None or value is REQUIRED or (isinstance(value, (list, tuple)) and not value):
+        return None if spec.type not in _PTYPES else _PTYPES[spec.type]
+    return _ros_value(value, spec)
+
+
+def declare_node_parameter(node, table: str, key: str, value: Any = None) -> Any:
+    """
+    Declare the node's own parameter ``key`` (``NODES[table][key]``), return its value.
+
+    ``value`` stands in where the schema derives the default (None there).  The ROS override
+    wins; a value the schema refuses, or a missing required one, is a :class:`NodeError`
+    naming the parameter.
+    """
+    spec = NODES[table][key]
+    if value is None:
+        value = spec.default
+    try:
+        p = node.declare_parameter(key, _declared_default(value, spec),
+                                   schema_descriptor(key, spec))
+    except _REFUSED as exc:
+        raise NodeError(_refusal(node, key, key, spec, exc)) from None
+    got = p.value if p.type_ != Parameter.Type.NOT_SET else None
+    if got is None and isinstance(value, (list, tuple)):
+        got = list(value)
+    if spec.default is REQUIRED and got in (None, ''):
+        raise NodeError(f'parameter {key} is required: {spec.doc}')
+    try:
+        check_value(key, spec, got)
+    except ValueError as exc:
+        raise NodeError(str(exc)) from None
+    return got
 
 
 class SectionParameters:
@@ -113,16 +182,11 @@ class SectionParameters:
             value = given.get(key)
             if value is None and spec.default is not REQUIRED:
                 value = spec.default
-            dynamic = spec.type not in _TYPES
-            if value is None or value == []:
-                default = None if dynamic else _PTYPES[spec.type]
-            else:
-                default = _ros_value(value, spec)
             try:
-                p = node.declare_parameter(key, default, schema_descriptor(where, key, spec))
-            except (InvalidParameterTypeException, InvalidParameterValueException,
-                    TypeError) as exc:
-                raise NodeError(_refusal(node, where, key, spec, exc)) from None
+                p = node.declare_parameter(key, _declared_default(value, spec),
+                                           schema_descriptor(f'{where}.{key}', spec))
+            except _REFUSED as exc:
+                raise NodeError(_refusal(node, key, f'{where}.{key}', spec, exc)) from None
             if p.type_ != Parameter.Type.NOT_SET:
                 self.values[key] = p.value
             elif value == []:

@@ -27,8 +27,6 @@ import struct
 import sys
 import time
 
-from rcl_interfaces.msg import ParameterType
-from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float64MultiArray
@@ -36,7 +34,7 @@ from std_msgs.msg import Float64MultiArray
 from .. import topics as T
 from ..stamps import NS_PER_S, seconds_to_ns
 from . import conversions as cv
-from .runtime import descriptor, NodeError, PackageNode, POLL_PERIOD, run, STATUS_SUB_QOS
+from .runtime import NodeError, PackageNode, POLL_PERIOD, run, STATUS_SUB_QOS
 
 DEFAULT_TOPICS = [T.JOINT_STATES, T.EE_POSITION, T.X_DES, T.XD_DES, T.COMMANDS,
                   T.ADAPTIVE_STATE, T.TICK_STATS, T.ROBOT_MODE]
@@ -50,9 +48,6 @@ _STAMP = {1: struct.Struct('<iI'), 0: struct.Struct('>iI')}    # by CDR endianne
 #: a stamp within this of stop_after counts as the last tick [ns]
 STAMP_TOLERANCE_NS = 1000
 RECORDER_METADATA = 'robot_vib_ctrl.recorder'
-#: the recorder wakes up this often [s] and takes everything that arrived (a wake-up costs
-#: more CPU than a message: bench/bench_dds.py); ~20 ticks of 1 kHz per batch
-READ_PERIOD = 0.02
 #: the recorder's readers: reliable, volatile (matches every writer of the run), and a deep
 #: reader history: DDS acknowledges a sample once it is in this history, so the writers (depth
 #: 1000) may drop it; a recorder whose Python side falls behind (a busy machine, loop nodes
@@ -102,34 +97,15 @@ class RecorderNode(PackageNode):
     def __init__(self, **kwargs):
         super().__init__('recorder', **kwargs)
         from ..recording import RunWriter
-        output = self.declare_parameter('output', '', descriptor(
-            'run directory to write (rosbag2 layout, one MCAP file)', read_only=True)).value
-        if not output:
-            raise NodeError('parameter output (the run directory) is required')
-        topics = self.declare_parameter('topics', DEFAULT_TOPICS, descriptor(
-            'topics to record (types from robot_vib_ctrl.topics)', read_only=True)).value
-        self.lockstep = self.declare_parameter('lockstep', True, descriptor(
-            'log the i-th unstamped message at the i-th /joint_states stamp (lockstep '
-            'protocol); else at the latest one', read_only=True)).value
-        self.stop_after = self.declare_parameter('stop_after', 0.0, descriptor(
-            'exit once every topic reached this simulation time [s] (0: record until stopped)',
-            read_only=True, float_range=(0.0, 1e9))).value
-        self.grace = self.declare_parameter('grace', 5.0, descriptor(
-            'wall seconds to wait for the other topics once /joint_states reached stop_after',
-            read_only=True, float_range=(0.0, 3600.0))).value
-        read_period = self.declare_parameter('read_period', READ_PERIOD, descriptor(
-            'lockstep: take what arrived every this many wall seconds, one wake-up for many '
-            'messages (they wait in the DDS reader history; 0: wake up at every message). '
-            'Realtime logs unstamped messages at the newest joint state: it reads at once',
-            read_only=True, float_range=(0.0, 1.0))).value
+        output = self.declare_own('output')
+        topics = self.declare_own('topics', DEFAULT_TOPICS)
+        self.lockstep = self.declare_own('lockstep')
+        self.stop_after = self.declare_own('stop_after')
+        self.grace = self.declare_own('grace')
+        read_period = self.declare_own('read_period')
         self.batch_period = read_period if self.lockstep else None
-        self.wait_for = self.declare_parameter('wait_for', Parameter.Type.STRING_ARRAY, descriptor(
-            'latched topics whose first message must be in before /joint_states is recorded '
-            '(so it is logged at t = 0, e.g. /sim_robot/robot_mode); none by default',
-            read_only=True, type_=ParameterType.PARAMETER_STRING_ARRAY)).value or []
-        self.discovery_timeout = self.declare_parameter('discovery_timeout', 20.0, descriptor(
-            'wall seconds to wait for a publisher on every topic before listening to '
-            '/joint_states anyway', read_only=True, float_range=(0.0, 3600.0))).value
+        self.wait_for = self.declare_own('wait_for')
+        self.discovery_timeout = self.declare_own('discovery_timeout')
         unknown = [t for t in topics if t not in T.TYPES]
         if unknown:
             raise NodeError(f'parameter topics: no known type for {unknown} '
@@ -277,12 +253,8 @@ class RecorderNode(PackageNode):
         It comes from the node's parameters ``scenario`` and ``overrides``; none is recorded
         when ``scenario`` is empty.
         """
-        name = self.declare_parameter('scenario', '', descriptor(
-            'scenario the run was started with, stored in the run file (empty: none)',
-            read_only=True)).value
-        overrides = self.declare_parameter('overrides', Parameter.Type.STRING_ARRAY, descriptor(
-            'its section.key=value overrides', read_only=True,
-            type_=ParameterType.PARAMETER_STRING_ARRAY)).value or []
+        name = self.declare_own('scenario')
+        overrides = self.declare_own('overrides')
         if not name:
             return {}
         from ..core.scenario import load_scenario, run_metadata

@@ -31,7 +31,6 @@ from ..stamps import ns_to_seconds, seconds_to_ns
 from . import conversions as cv
 from .parameters import SectionParameters
 from .runtime import (
-    descriptor,
     LOCKSTEP_SUB_QOS,
     NodeError,
     PackageNode,
@@ -43,10 +42,6 @@ from .runtime import (
 CLICKED_POINT = '/clicked_point'
 #: throttle of the warnings about refused goals [s]
 WARN_PERIOD = 1.0
-#: lockstep: ticks of reference published ahead of /clock
-LOOKAHEAD = 20
-#: lockstep: the node wakes up this often and takes every /clock that arrived [s]
-READ_PERIOD = 0.005
 
 
 class ReferenceNode(PackageNode):
@@ -64,20 +59,11 @@ class ReferenceNode(PackageNode):
             self._ref = make_retargetable(section)
         except ValueError as exc:
             raise NodeError(f'invalid scenario: {exc}') from None
-        self.period = self.declare_parameter('control_period', 1.0 / settings['control_rate'],
-                                             descriptor(
-            'lockstep: the reference of t + control_period is published on /clock = t [s]',
-            read_only=True, float_range=(1e-5, 1.0))).value
+        self.period = self.declare_own('control_period', 1.0 / settings['control_rate'])
         self._period_ns = seconds_to_ns(self.period)
-        self.lookahead = self.declare_parameter('lookahead', LOOKAHEAD, descriptor(
-            'lockstep: on /clock = t publish the reference of every tick up to t + lookahead '
-            'control periods (a clicked goal then starts that much later)', read_only=True,
-            int_range=(1, 90))).value
+        self.lookahead = self.declare_own('lookahead')
         if self.mode == 'lockstep':
-            self.batch_period = self.declare_parameter('read_period', READ_PERIOD, descriptor(
-                'lockstep: take the /clock messages every this many wall seconds, at once '
-                '(0: at every message); keep it below lookahead x control_period',
-                read_only=True, float_range=(0.0, 1.0))).value
+            self.batch_period = self.declare_own('read_period')
             if self.batch_period >= self.lookahead * self.period:
                 raise NodeError(f'parameter read_period ({self.batch_period:g} s) must be below '
                                 f'lookahead x control_period ({self.lookahead * self.period:g} '

@@ -16,14 +16,15 @@ import sys
 import threading
 from typing import Any, Callable
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
+
+from ..core.schema import check_value, NODES
+from .parameters import declare_node_parameter, given_overrides, NodeError
 
 #: the main thread checks for SIGINT/SIGTERM this often [s] (the executor never times out)
 SPIN_TIMEOUT = 0.2
@@ -58,22 +59,6 @@ REALTIME_SUB_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                               reliability=ReliabilityPolicy.RELIABLE,
                               durability=DurabilityPolicy.VOLATILE)
 
-MODES = ('lockstep', 'realtime')
-
-class NodeError(RuntimeError):
-    """A fatal, user-facing error of a node: logged as one line, exit status 1."""
-
-
-def given_overrides(node) -> dict[str, Any]:
-    """
-    Return the node's ROS parameter overrides (``--params-file``, ``-p``), name -> value.
-
-    rclpy has no public accessor for the overrides a node was started with; it keeps them in
-    ``Node._parameter_overrides`` (name -> Parameter).  This is the one place that reads it.
-    """
-    return {name: p.value for name, p in (getattr(node, '_parameter_overrides', {}) or {}).items()}
-
-
 def refuse_unknown_overrides(node, extra=()) -> None:
     """
     Refuse ``-p``/``--params-file`` parameters the node does not have: rclpy ignores them.
@@ -89,24 +74,6 @@ def refuse_unknown_overrides(node, extra=()) -> None:
             raise NodeError(f'unknown parameter {name} of {node.get_name()}{hint}')
 
 
-def descriptor(description: str, *, read_only: bool = False, type_: int | None = None,
-               float_range: tuple[float, float] | None = None,
-               int_range: tuple[int, int] | None = None,
-               constraints: str = '') -> ParameterDescriptor:
-    """Return a ParameterDescriptor with the common fields."""
-    d = ParameterDescriptor(description=description, read_only=read_only,
-                            additional_constraints=constraints)
-    if type_ is not None:
-        d.type = type_
-    if float_range is not None:
-        d.floating_point_range = [FloatingPointRange(from_value=float(float_range[0]),
-                                                     to_value=float(float_range[1]), step=0.0)]
-    if int_range is not None:
-        d.integer_range = [IntegerRange(from_value=int(int_range[0]),
-                                        to_value=int(int_range[1]), step=1)]
-    return d
-
-
 class PackageNode(Node):
     """
     Base of the package's nodes: scenario parameters, a mode, and a completion flag.
@@ -116,6 +83,8 @@ class PackageNode(Node):
 
     def __init__(self, name: str, **kwargs):
         super().__init__(name, **kwargs)
+        #: the node's table of own parameters in the schema (its default name)
+        self.schema_table = name
         self._wall_clock = Clock(clock_type=ClockType.STEADY_TIME)
         self.priority = 0                        # SCHED_FIFO priority in effect (0: none)
         self.done = False
@@ -133,9 +102,7 @@ class PackageNode(Node):
         priority, as ros2_control's controller manager does.  Needs CAP_SYS_NICE (root, or an
         rtprio limit); without it the node warns and runs with normal scheduling.
         """
-        prio = self.declare_parameter('realtime_priority', 0, descriptor(
-            'SCHED_FIFO priority of all threads of the node (1..99; 0: normal scheduling)',
-            read_only=True, int_range=(0, 99))).value
+        prio = self.declare_own('realtime_priority')
         if prio <= 0:
             return
         param = os.sched_param(prio)
@@ -175,36 +142,38 @@ class PackageNode(Node):
         """
         Declare ``scenario`` (read-only) and ``overrides``, return the loaded scenario.
 
-        With ``hide_overrides`` the ``overrides`` parameter is undeclared once read, so
-        overrides of hidden values (``sim_robot.seed=3``) never show in ``ros2 param``.
+        With ``hide_overrides`` ``overrides`` is read from the ROS overrides without being
+        declared, so overrides of hidden values (``sim_robot.seed=3``) never show in ``ros2
+        param``.
         """
         from ..core.scenario import load_scenario
-        scenario = self.declare_parameter(
-            'scenario', 'ros',
-            descriptor('shipped scenario name (paper, ros) or path of a scenario YAML file',
-                       read_only=True)).value
-        overrides = self.declare_parameter(
-            'overrides', Parameter.Type.STRING_ARRAY,
-            descriptor('section.key=value overrides applied to the scenario',
-                       read_only=not hide_overrides,
-                       type_=ParameterType.PARAMETER_STRING_ARRAY)).value or []
+        scenario = self.declare_own('scenario')
         if hide_overrides:
-            self.undeclare_parameter('overrides')
+            self.private_parameters.add('overrides')
+            overrides = given_overrides(self).get('overrides') or []
+            try:
+                check_value('overrides', NODES[self.schema_table]['overrides'], overrides)
+            except ValueError as exc:
+                raise NodeError(str(exc)) from None
+        else:
+            overrides = self.declare_own('overrides')
         try:
             return load_scenario(scenario, list(overrides))
         except (ValueError, FileNotFoundError) as exc:
             raise NodeError(f'cannot load scenario {scenario!r}: {exc}') from None
 
     def declare_mode(self) -> str:
-        """Declare the read-only ``mode`` parameter and validate it."""
-        mode = self.declare_parameter(
-            'mode', 'lockstep',
-            descriptor("'lockstep': the simulation advances one control period per command "
-                       "(as fast as the machine allows, exact); 'realtime': on a wall-clock "
-                       "timer", read_only=True, constraints="'lockstep' or 'realtime'")).value
-        if mode not in MODES:
-            raise NodeError(f"parameter mode must be 'lockstep' or 'realtime', got {mode!r}")
-        return mode
+        """Declare the read-only ``mode`` parameter (lockstep or realtime), return it."""
+        return self.declare_own('mode')
+
+    def declare_own(self, key: str, value: Any = None) -> Any:
+        """
+        Declare the node's own parameter ``key`` from the schema, return its value.
+
+        See :func:`~robot_vib_ctrl.ros.parameters.declare_node_parameter`; ``value`` stands in
+        for a default the schema derives.
+        """
+        return declare_node_parameter(self, self.schema_table, key, value)
 
 
 def make_executor(node: PackageNode):

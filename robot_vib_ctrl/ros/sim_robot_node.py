@@ -28,7 +28,7 @@ import time
 
 from geometry_msgs.msg import PointStamped, Vector3Stamped
 import numpy as np
-from rcl_interfaces.msg import ParameterType, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -41,14 +41,13 @@ from ..core.closed_loop import run_settings
 from ..core.robot_interface import RobotInterface
 from ..core.schema import TABLES
 from ..core.sim import ControlPeriodError
-from ..core.supervisor import DEFAULT_DECEL_LIMIT, Rejection, RobotMode
+from ..core.supervisor import Rejection, RobotMode
 from ..core.tick_stats import percentiles
 from ..stamps import seconds_to_ns
 from . import conversions as cv
 from .parameters import private_overrides
 from .runtime import (
     COMMAND_QOS,
-    descriptor,
     NodeError,
     PackageNode,
     POLL_PERIOD,
@@ -75,8 +74,6 @@ WARN_PERIOD = 1.0
 #: realtime: ticks per /sim_robot/tick_stats message (one publish per tick would cost a
 #: noticeable share of a 2 ms period: docs/interfaces.md, Speed)
 TICK_STATS_BATCH = 100
-#: default command watchdog [s] (realtime: wall time since the last valid command)
-WATCHDOG_TIMEOUT = 0.05
 
 
 class SimRobotNode(PackageNode):
@@ -96,42 +93,15 @@ class SimRobotNode(PackageNode):
                             'is sampled (a command per control period). Use a sampled scenario '
                             '(e.g. ros), or run.mode=sampled with a run.control_rate')
         self.mode = self.declare_mode()
-        self.period = self.declare_parameter('control_period', 1.0 / settings['control_rate'],
-                                             descriptor(
-            'command period [s]: one command is held (zero-order hold) for this long; a '
-            'multiple of the internal integration step', read_only=True,
-            float_range=(1e-5, 1.0))).value
-        self.delay = self.declare_parameter('delay_periods', settings['delay_periods'],
-                                            descriptor(
-            'lockstep: 0 applies the command of tick k during [t_k, t_k+1); 1 applies the '
-            'previous one (one period of transport delay, zero before the first)',
-            read_only=True, int_range=(0, 1))).value
-        self.duration = self.declare_parameter('duration', settings['duration'], descriptor(
-            "simulated seconds to run, then the node exits (default: the scenario's "
-            'run.duration; 0: run until stopped)', read_only=True,
-            float_range=(0.0, 1e9))).value
-        self.min_subscribers = self.declare_parameter('min_subscribers', 1, descriptor(
-            'tick 0 waits until /joint_states and /ee_position have this many subscribers '
-            '(e.g. 2: controller and recorder)', read_only=True, int_range=(0, 1000))).value
-        watchdog = self.declare_parameter('watchdog_timeout', WATCHDOG_TIMEOUT, descriptor(
-            'command watchdog [s], armed by the first valid command: realtime, wall time since '
-            'the last valid command; lockstep, wall time waiting for the command of the '
-            'current tick. On expiry the robot decelerates, brakes and faults (0: off). '
-            'Writable; while RUNNING not below 2 control periods (at least 0.01 s)',
-            float_range=(0.0, 60.0))).value
-        decel = self.declare_parameter('decel_limit', DEFAULT_DECEL_LIMIT, descriptor(
-            'deceleration of a stop [rad/s^2] on the fastest joint (watchdog, strict limits)',
-            read_only=True, float_range=(1e-3, 1e6))).value
-        self.stats_file = self.declare_parameter('stats_file', '', descriptor(
-            "write timing statistics and rejection counters as JSON here at exit ('': no)",
-            read_only=True)).value
-        self.clock_gate = self.declare_parameter('wait_for_clock_subscriber', True, descriptor(
-            'tick 0 also waits for a /clock subscriber (the reference node); false when the '
-            'controller evaluates the reference itself', read_only=True,
-            type_=ParameterType.PARAMETER_BOOL)).value
-        self.ground_truth = self.declare_parameter('publish_ground_truth', False, descriptor(
-            'also publish ground truth on /sim_robot/ground_truth/* (never seen by a controller)',
-            read_only=True, type_=ParameterType.PARAMETER_BOOL)).value
+        self.period = self.declare_own('control_period', 1.0 / settings['control_rate'])
+        self.delay = self.declare_own('delay_periods', settings['delay_periods'])
+        self.duration = self.declare_own('duration', settings['duration'])
+        self.min_subscribers = self.declare_own('min_subscribers')
+        watchdog = self.declare_own('watchdog_timeout')
+        decel = self.declare_own('decel_limit')
+        self.stats_file = self.declare_own('stats_file')
+        self.clock_gate = self.declare_own('wait_for_clock_subscriber')
+        self.ground_truth = self.declare_own('publish_ground_truth')
         try:
             self._robot = RobotInterface(
                 scenario['sim_robot'], self.period,
@@ -149,8 +119,7 @@ class SimRobotNode(PackageNode):
         RobotInterface(scenario['sim_robot'], self.period).step_period()
         self.joints = self._robot.joints
         n = self._robot.n
-        self.declare_parameter('joints', list(self.joints), descriptor(
-            'joint names, in the order of /joint_states and of the commands', read_only=True))
+        self.declare_own('joints', list(self.joints))
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         self._pub_clock = self.create_publisher(Clock, '/clock', STATE_PUB_QOS)
@@ -194,7 +163,7 @@ class SimRobotNode(PackageNode):
         self._mode_thread.start()
         self._publish_mode()
         self._gate = self.create_wall_timer(POLL_PERIOD, self._poll_start)
-        self.private_parameters = set(TABLES['sim_robot']) | {'overrides'}
+        self.private_parameters |= set(TABLES['sim_robot'])
         lim = self._robot.limits
         self.get_logger().info(
             f'{self.mode} mode, {n} joints, control period {self.period * 1e3:g} ms, '

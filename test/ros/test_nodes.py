@@ -68,10 +68,40 @@ def test_controller_and_reference_declare_their_parameters(context):
         r.destroy_node()
 
 
+def test_every_parameter_of_a_node_is_declared_from_the_schema(context, tmp_path):
+    """Own parameters from NODES, scenario keys from their section: the schema's description."""
+    from robot_vib_ctrl.core.schema import NODES, TABLES
+    from robot_vib_ctrl.ros.controller_node import ControllerNode
+    from robot_vib_ctrl.ros.recorder_node import RecorderNode
+    from robot_vib_ctrl.ros.reference_node import ReferenceNode
+    from robot_vib_ctrl.ros.sim_robot_node import SimRobotNode
+    nodes = [SimRobotNode(context=context), ControllerNode(context=context),
+             ReferenceNode(context=context),
+             RecorderNode(context=context, parameter_overrides=[
+                 Parameter('output', value=str(tmp_path / 'run'))])]
+    try:
+        for node in nodes:
+            node.apply_priority()
+            table, section = NODES[node.get_name()], TABLES.get(node.get_name(), {})
+            names = set(node._parameters) - {'use_sim_time', 'start_type_description_service'}
+            assert 'realtime_priority' in names
+            for name in names:
+                spec = table.get(name) or section[name]
+                d = node.describe_parameter(name)
+                assert d.description == spec.describe(), (node.get_name(), name)
+                assert d.read_only == (not spec.writable), (node.get_name(), name)
+            own = {k for k in table if k != 'overrides' or node.get_name() != 'sim_robot'}
+            assert own <= names, own - names
+    finally:
+        for node in nodes:
+            node.destroy_node()
+
+
 def test_bad_mode_is_a_clear_error(context):
     from robot_vib_ctrl.ros.reference_node import ReferenceNode
     from robot_vib_ctrl.ros.runtime import NodeError
-    with pytest.raises(NodeError, match="mode must be 'lockstep' or 'realtime'"):
+    with pytest.raises(NodeError, match="^parameter mode must be one of 'lockstep', "
+                                        "'realtime', got 'fast'$"):
         ReferenceNode(context=context, parameter_overrides=[Parameter('mode', value='fast')])
 
 
@@ -219,15 +249,17 @@ def test_a_wrongly_typed_params_file_value_is_a_clear_error(make_context, tmp_pa
 def test_reference_runs_ahead_in_lockstep_and_takes_clicked_goals(context):
     from types import SimpleNamespace
 
-    from robot_vib_ctrl.ros.reference_node import LOOKAHEAD, ReferenceNode
-    ahead = ReferenceNode(context=context)                  # the default: LOOKAHEAD periods
+    from robot_vib_ctrl.core.schema import NODES
+    from robot_vib_ctrl.ros.reference_node import ReferenceNode
+    lookahead = NODES['reference']['lookahead'].default
+    ahead = ReferenceNode(context=context)                  # the default: lookahead periods
     stamps = []
     ahead._pub_x = SimpleNamespace(publish=lambda m: stamps.append(cv.stamp_ns(m.header.stamp)))
     ahead._pub_xd = SimpleNamespace(publish=lambda m: None)
     try:
         ahead._on_clock(cv.clock_msg(0))
         ahead._on_clock(cv.clock_msg(1_000_000))
-        assert stamps == [k * 1_000_000 for k in range(LOOKAHEAD + 2)]
+        assert stamps == [k * 1_000_000 for k in range(lookahead + 2)]
     finally:
         ahead.destroy_node()
     node = ReferenceNode(context=context,
@@ -311,6 +343,10 @@ def test_reference_follows_a_clock_that_goes_back(context):
     ('sim_robot', ['-p', 'overrides:=[controller.varho2=0.01]'],
      'unknown parameter controller.varho2 (did you mean controller.varrho2?)'),
     ('controller', ['-p', 'varrho2:=-1.0'], 'parameter controller.varrho2 must be > 0, got -1.0'),
+    ('sim_robot', ['-p', 'watchdog_timeout:=-1.0'],
+     'parameter watchdog_timeout must be in [0, 60], got -1.0'),
+    ('reference', ['-p', 'lookahead:=0'], 'parameter lookahead must be in [1, 90], got 0'),
+    ('recorder', [], 'parameter output is required'),
 ])
 def test_a_node_refuses_an_unknown_or_bad_parameter_with_one_line(node_process, tmp_path, node,
                                                                     args, message):
