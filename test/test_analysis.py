@@ -132,6 +132,17 @@ def test_report_and_missing_parts(tmp_path):
     assert set(metrics) == {'varrho2=0.5', 'varrho2=1.0'}
     with pytest.raises(ValueError, match='no ground truth'):
         plots.base_acceleration(load_run(bare))
+    assert (tmp_path / 'rep' / 'estimates_varrho2_0.5.png').exists()
+
+
+def test_figure_file_names_are_cut_at_a_word_and_unique():
+    from robot_vib_ctrl.analysis.report import file_stem
+    taken = set()
+    label = 'controller.varrho2=0.01, sim_robot.seed=3, run.control_rate=500'
+    assert file_stem(label, taken, 0) == 'controller.varrho2_0.01_sim_robot.seed'
+    assert file_stem(label, taken, 1) == 'controller.varrho2_0.01_sim_robot.seed_2'
+    assert file_stem('a/b c', taken, 2) == 'a_b_c'
+    assert file_stem('', taken, 3) == 'run'
 
 
 def test_bad_files_give_clear_errors(tmp_path):

@@ -19,6 +19,23 @@ from . import plots
 from .runs import differing_settings, load_run
 
 
+def file_stem(label: str, taken: set, index: int, limit: int = 40) -> str:
+    """
+    Return a file-name stem for a run label: safe characters, cut at a word, unique.
+
+    A label longer than ``limit`` is cut at the last ``_`` before it (not mid-word); a stem
+    already in ``taken`` gets the run's number appended.  The stem is added to ``taken``.
+    """
+    stem = '_'.join(filter(None, ''.join(c if c.isalnum() or c in '.-' else '_'
+                                         for c in label).split('_'))) or 'run'
+    if len(stem) > limit:
+        cut = stem.rfind('_', 0, limit)
+        stem = stem[:cut if cut > 0 else limit]
+    if stem in taken:
+        stem = f'{stem}_{index + 1}'
+    taken.add(stem)
+    return stem
+
 def _vec(v):
     return 'n/a (< 10 s)' if v is None else ', '.join(f'{x:.2e}' for x in v)
 
@@ -93,8 +110,9 @@ def make_report(paths, out_dir, labels=None, progress=True, sources=None, start=
                 lambda: plots.tracking_errors(runs)),
                ('commands.png', 'Velocity commands (Figs. 4, 6, 9)', lambda: plots.commands(runs)),
                ('path_3d.png', 'End-effector path (Fig. 8)', lambda: plots.path_3d(runs))]
-    for r in runs:
-        stem = ''.join(c if c.isalnum() else '_' for c in r.label)[:40]
+    stems: set = set()
+    for i, r in enumerate(runs):
+        stem = file_stem(r.label, stems, i)
         if r.xi is not None:
             figures.append((f'xi_{stem}.png', f'Base accelerations, {r.label} (Fig. 7)',
                             lambda r=r: plots.base_acceleration(r)))

@@ -29,73 +29,285 @@ IntArray = NDArray[np.int64]
 
 @njit(cache=True)
 def psi(x_tilde: FloatArray, varrho1: float, varpi: FloatArray) -> FloatArray:
-    """Evaluate the performance function (14): ``varrho1 diag(exp(x~_j^2 - varpi_j^2)) x~``."""
+    """
+    Evaluate the performance function (14): ``varrho1 diag(exp(x~_j^2 - varpi_j^2)) x~``.
+
+    Parameters
+    ----------
+    x_tilde : ndarray, shape (3,)
+        Task-space error ``x - x_des`` [m].
+    varrho1 : float
+        Gain of (14), > 0.
+    varpi : ndarray, shape (3,)
+        Error bounds varpi_j of (14) [m] (numerically: the exponent takes metres as numbers).
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        psi(x~) [m].
+
+    """
     return varrho1 * np.exp(x_tilde ** 2 - varpi ** 2) * x_tilde
 
 
 @njit(cache=True)
 def qd_r(J_hat_pinv: FloatArray, xd_des: FloatArray, varrho0: FloatArray,
          psi_x: FloatArray) -> FloatArray:
-    """Joint reference velocity (13): ``J^+ (xd_des - varrho0 psi(x~))``."""
+    """
+    Return the joint reference velocity (13): ``qd_r = J_hat^+ (xd_des - varrho0 psi(x~))``.
+
+    Parameters
+    ----------
+    J_hat_pinv : ndarray, shape (n, 3)
+        Pseudo-inverse of the estimated Jacobian [rad/m].
+    xd_des : ndarray, shape (3,)
+        Desired task velocity [m/s].
+    varrho0 : ndarray, shape (3,)
+        Task-space gains of (13) [1/s].
+    psi_x : ndarray, shape (3,)
+        psi(x~) of (14) [m].
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        qd_r [rad/s].
+
+    """
     return J_hat_pinv @ (xd_des - varrho0 * psi_x)
 
 
 @njit(cache=True)
 def z_error(qd: FloatArray, qd_ref: FloatArray) -> FloatArray:
-    """Joint velocity tracking error (15): ``z = qd - qd_r``."""
+    """
+    Return the joint velocity tracking error (15): ``z = qd - qd_r``.
+
+    Parameters
+    ----------
+    qd : ndarray, shape (n,)
+        Measured joint velocities [rad/s].
+    qd_ref : ndarray, shape (n,)
+        qd_r of (13) [rad/s].
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        z [rad/s].
+
+    """
     return qd - qd_ref
 
 
 @njit(cache=True)
 def U_vector(S: FloatArray, n: int) -> FloatArray:
-    """(23): ``U_i = |S_i(Z_bar)| + 1`` (one network shared by the n joints), shape (n,)."""
+    """
+    Return the network bound (23): ``U_i = |S_i(Z_bar)| + 1``, one network shared by n joints.
+
+    Parameters
+    ----------
+    S : ndarray, shape (nodes,)
+        RBF activations S(Z_bar) of (3), Z_bar = (q, qd_r).
+    n : int
+        Number of joints.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        U (dimensionless).
+
+    """
     return np.full(n, np.linalg.norm(S) + 1.0)
 
 
 @njit(cache=True)
 def U_bar(U: FloatArray, z: FloatArray, eps: FloatArray) -> FloatArray:
-    """(22): ``U_bar_i = U_i tanh(U_i z_i / eps_i)``."""
+    """
+    Return the smoothed bound (22): ``U_bar_i = U_i tanh(U_i z_i / eps_i)``.
+
+    Parameters
+    ----------
+    U : ndarray, shape (n,)
+        U_i of (23).
+    z : ndarray, shape (n,)
+        Velocity error (15) [rad/s].
+    eps : ndarray, shape (n,)
+        epsilon_i of (22) [rad/s], > 0.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        U_bar (dimensionless).
+
+    """
     return U * np.tanh(U * z / eps)
 
 
 @njit(cache=True)
 def vartheta(beta_hat: float, Ub: FloatArray, J_hat: FloatArray, x_tilde: FloatArray,
              Q_Theta: FloatArray, varrho2: float) -> FloatArray:
-    """(20): ``beta_hat U_bar + J_hat^T x~ + Q(q, z) Theta_hat / (4 varrho2)``."""
+    """
+    Return vartheta (20): ``beta_hat U_bar + J_hat^T x~ + Q(q, z) Theta_hat / (4 varrho2)``.
+
+    Parameters
+    ----------
+    beta_hat : float
+        Estimate of (25).
+    Ub : ndarray, shape (n,)
+        U_bar of (22).
+    J_hat : ndarray, shape (3, n)
+        Estimated Jacobian [m/rad].
+    x_tilde : ndarray, shape (3,)
+        Task-space error [m].
+    Q_Theta : ndarray, shape (n,)
+        ``Q(q, z) Theta_hat`` of (8).
+    varrho2 : float
+        Gain of (20) and (26), > 0.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        vartheta: the terms the paper sums, in their mixed units (the law takes them as
+        numbers).
+
+    """
     return beta_hat * Ub + J_hat.T @ x_tilde + Q_Theta / (4.0 * varrho2)
 
 
 @njit(cache=True)
 def qd_c(qd_ref: FloatArray, Upsilon_hat: FloatArray, vt: FloatArray) -> FloatArray:
-    """Velocity command (19): ``qd_c = qd_r - Upsilon_hat vartheta``."""
+    """
+    Return the velocity command (19): ``qd_c = qd_r - Upsilon_hat vartheta``.
+
+    Parameters
+    ----------
+    qd_ref : ndarray, shape (n,)
+        qd_r of (13) [rad/s].
+    Upsilon_hat : ndarray, shape (n, n)
+        Estimate of (27).
+    vt : ndarray, shape (n,)
+        vartheta of (20).
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        qd_c [rad/s], before locked joints are zeroed.
+
+    """
     return qd_ref - Upsilon_hat @ vt
 
 
 @njit(cache=True)
 def theta_hat_rate(lam1: float, Y: FloatArray, x_tilde: FloatArray, gam1: float,
                    theta_hat: FloatArray) -> FloatArray:
-    """(24): ``lambda1 Y^T(q, qd) x~ - gamma1 theta_hat``."""
+    """
+    Return the rate (24) of theta_hat: ``lambda1 Y^T(q, qd) x~ - gamma1 theta_hat``.
+
+    Parameters
+    ----------
+    lam1 : float
+        Adaptation gain lambda_1.
+    Y : ndarray, shape (3, p)
+        Kinematic regressor of (6): ``J(q, theta) qd = Y(q, qd) theta`` [1/s].
+    x_tilde : ndarray, shape (3,)
+        Task-space error [m].
+    gam1 : float
+        Leakage gamma_1 [1/s].
+    theta_hat : ndarray, shape (p,)
+        Kinematic parameter estimates [m].
+
+    Returns
+    -------
+    ndarray, shape (p,)
+        d theta_hat / dt [m/s].
+
+    """
     return lam1 * (Y.T @ x_tilde) - gam1 * theta_hat
 
 
 @njit(cache=True)
 def beta_hat_rate(lam2: float, z: FloatArray, Ub: FloatArray, gam2: float,
                   beta_hat: float) -> float:
-    """(25): ``lambda2 z^T U_bar - gamma2 beta_hat``."""
+    """
+    Return the rate (25) of beta_hat: ``lambda2 z^T U_bar - gamma2 beta_hat``.
+
+    Parameters
+    ----------
+    lam2 : float
+        Adaptation gain lambda_2.
+    z : ndarray, shape (n,)
+        Velocity error (15) [rad/s].
+    Ub : ndarray, shape (n,)
+        U_bar of (22).
+    gam2 : float
+        Leakage gamma_2 [1/s].
+    beta_hat : float
+        Estimate.
+
+    Returns
+    -------
+    float
+        d beta_hat / dt [1/s].
+
+    """
     return lam2 * np.dot(z, Ub) - gam2 * beta_hat
 
 
 @njit(cache=True)
 def Theta_hat_rate(lam3: float, varrho2: float, Q: FloatArray, z: FloatArray, gam3: float,
                    Theta_hat: FloatArray) -> FloatArray:
-    """(26): ``lambda3 / (4 varrho2) Q^T(q, z) z - gamma3 Theta_hat``."""
+    """
+    Return the rate (26) of Theta_hat: ``lambda3 / (4 varrho2) Q^T(q, z) z - gamma3 Theta_hat``.
+
+    Parameters
+    ----------
+    lam3 : float
+        Adaptation gain lambda_3 (the paper leaves it 1).
+    varrho2 : float
+        Gain of (20) and (26), > 0.
+    Q : ndarray, shape (n, m_bar)
+        Excitation regressor Q(q, z) of (8).
+    z : ndarray, shape (n,)
+        Velocity error (15) [rad/s].
+    gam3 : float
+        Leakage gamma_3 [1/s].
+    Theta_hat : ndarray, shape (m_bar,)
+        Estimate.
+
+    Returns
+    -------
+    ndarray, shape (m_bar,)
+        d Theta_hat / dt [1/s].
+
+    """
     return lam3 / (4.0 * varrho2) * (Q.T @ z) - gam3 * Theta_hat
 
 
 @njit(cache=True)
 def Upsilon_hat_rate(lam4: FloatArray, vt: FloatArray, z: FloatArray, gam4: FloatArray,
                      Upsilon_hat: FloatArray) -> FloatArray:
-    """(27), all columns at once: column i is ``lambda4i vartheta_i z - gamma4i Upsilon_hat_i``."""
+    """
+    Return the rate (27) of Upsilon_hat, all columns at once.
+
+    Column i is ``lambda4i vartheta_i z - gamma4i Upsilon_hat_i``.
+
+    Parameters
+    ----------
+    lam4 : ndarray, shape (n,)
+        Adaptation gains lambda_4i.
+    vt : ndarray, shape (n,)
+        vartheta of (20).
+    z : ndarray, shape (n,)
+        Velocity error (15) [rad/s].
+    gam4 : ndarray, shape (n,)
+        Leakages gamma_4i [1/s].
+    Upsilon_hat : ndarray, shape (n, n)
+        Estimate.
+
+    Returns
+    -------
+    ndarray, shape (n, n)
+        d Upsilon_hat / dt [1/s].
+
+    """
     return np.outer(z, lam4 * vt) - Upsilon_hat * gam4
 
 
@@ -134,9 +346,41 @@ def adaptive_law(q, qd, x, x_des, xd_des, c, units, B, cfg):
     """
     Evaluate the whole law (13)-(27) at one instant, from the equation functions above.
 
-    ``units``: unit Jacobians of the kinematic vectors (first ``cfg.p``) and of the
-    excitation's, for (6); ``B``: basis of Gamma(q) for (8).  Returns ``qd_c, rates, x_tilde,
-    z, qd_r, U`` (the U_i of (23)).  (16)-(18) and (21) belong to the analysis: no code.
+    (16)-(18) and (21) belong to the analysis: no code.
+
+    Parameters
+    ----------
+    q, qd : ndarray, shape (n,)
+        Measured joint positions [rad] and velocities [rad/s].
+    x, x_des : ndarray, shape (3,)
+        Measured and desired end-effector position [m].
+    xd_des : ndarray, shape (3,)
+        Desired velocity [m/s].
+    c : ndarray, shape (p + 1 + m_bar + n*n,)
+        Flat estimates ``[theta_hat, beta_hat, Theta_hat, Upsilon_hat (row-major)]``.
+    units : ndarray, shape (k, n, 3)
+        Unit Jacobians of the kinematic vectors (the first ``cfg.p``) and of the excitation's,
+        for (6).
+    B : ndarray
+        Basis of Gamma(q) for (8), as the Gamma model gives it.
+    cfg : LawConfig
+        Gains, network and grouping.
+
+    Returns
+    -------
+    qd_c : ndarray, shape (n,)
+        Command (19) [rad/s], locked joints zero.
+    rate : ndarray, shape like ``c``
+        d c / dt of (24)-(27).
+    x_tilde : ndarray, shape (3,)
+        Task-space error [m].
+    z : ndarray, shape (n,)
+        Velocity error (15) [rad/s].
+    qd_r : ndarray, shape (n,)
+        Reference velocity (13) [rad/s].
+    U : ndarray, shape (n,)
+        U_i of (23).
+
     """
     n, m, p = q.shape[0], cfg.iu0.shape[0], cfg.p
     theta_hat = c[:p].copy()
@@ -164,11 +408,30 @@ def adaptive_law(q, qd, x, x_des, xd_des, c, units, B, cfg):
 @njit(cache=True)
 def feedthrough_gain(c, B, U, z, cfg):
     """
-    Return ``K_v = d qd_c / d qd`` of the law at one instant, shape (n, n): not in the paper.
+    Return ``K_v = d qd_c / d qd`` of the law at one instant: not in the paper.
 
     ``-Upsilon_hat (beta_hat diag(U^2/eps sech^2(U z/eps)) + G / (4 varrho2))`` with
     ``Q(q, z) Theta_hat = G z``, locked rows zero: the direct gain that the continuous mode's
     implicit step needs and that limits sampled implementations (docs/model.md).
+
+    Parameters
+    ----------
+    c : ndarray
+        Flat estimates, as :func:`adaptive_law` takes them.
+    B : ndarray
+        Basis of Gamma(q).
+    U : ndarray, shape (n,)
+        U_i of (23) at this instant.
+    z : ndarray, shape (n,)
+        Velocity error (15) [rad/s].
+    cfg : LawConfig
+        Gains, network and grouping.
+
+    Returns
+    -------
+    ndarray, shape (n, n)
+        K_v (dimensionless: rad/s per rad/s).
+
     """
     n, m, p = z.shape[0], cfg.iu0.shape[0], cfg.p
     beta_hat = c[p]

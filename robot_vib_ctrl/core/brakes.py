@@ -36,12 +36,23 @@ TORQUE_OFFSET = 1.0
 
 def default_holding_torque(desc: RobotDescription) -> FloatArray:
     """
-    Per-joint holding torque [N m] when ``sim_robot.brakes.torque`` is not given.
+    Return the per-joint holding torque [N m] used when ``sim_robot.brakes.torque`` is not given.
 
     ``GRAVITY_MARGIN`` times a bound of the static gravity torque (every link outboard of
     joint i at its largest possible lever arm, ``sum of |a|, |d| of the links between`` plus
     its centre-of-mass offset) plus ``TORQUE_OFFSET``: the margin covers base accelerations
     up to g on top of gravity.
+
+    Parameters
+    ----------
+    desc : RobotDescription
+        The arm (masses [kg], DH ``a``, ``d`` and ``com`` [m], gravity [m/s^2]).
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        Holding torque of each brake [N m].
+
     """
     n = desc.n
     g = float(np.linalg.norm(desc.gravity))
@@ -76,7 +87,15 @@ class Brakes:
         self.locked = np.zeros(self.n, dtype=bool)
 
     def engage(self, qd: FloatArray) -> None:
-        """Close the brakes; joints at rest lock at once, moving ones slide to rest."""
+        """
+        Close the brakes; joints at rest lock at once, moving ones slide to rest.
+
+        Parameters
+        ----------
+        qd : ndarray, shape (n,)
+            Joint velocities at engagement [rad/s].
+
+        """
         self.engaged = True
         self.locked = np.asarray(qd) == 0.0
 
@@ -88,9 +107,32 @@ class Brakes:
     def step(self, robot: Robot, gamma: GammaModel, xi: FloatArray, q: FloatArray,
              qd: FloatArray, h: float) -> tuple[FloatArray, FloatArray]:
         """
-        One physics step ``h`` of the braked arm (motor torque zero); returns ``(q, qd)``.
+        Take one physics step ``h`` of the braked arm (motor torque zero).
 
         ``xi`` is the base acceleration (33) at the start of the step.
+
+        Parameters
+        ----------
+        robot : Robot
+            True rigid-body model.
+        gamma : GammaModel
+            True random excitation matrix Gamma(q).
+        xi : ndarray, shape (3,)
+            Base acceleration [m/s^2].
+        q : ndarray, shape (n,)
+            Joint positions [rad].
+        qd : ndarray, shape (n,)
+            Joint velocities [rad/s].
+        h : float
+            Step [s].
+
+        Returns
+        -------
+        q : ndarray, shape (n,)
+            Joint positions at ``t + h`` [rad].
+        qd : ndarray, shape (n,)
+            Joint velocities at ``t + h`` [rad/s] (0 for locked joints).
+
         """
         locked = self.locked | (qd == 0.0)
         cap = self.torque

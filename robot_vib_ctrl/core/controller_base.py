@@ -66,7 +66,15 @@ class Controller(Protocol):
     has_estimates: bool
 
     def initial_state(self) -> FloatArray:
-        """Return the estimates at t = 0, shape (dim,)."""
+        """
+        Return the estimates at t = 0.
+
+        Returns
+        -------
+        ndarray, shape (dim,)
+            Initial ``c``.
+
+        """
         ...
 
     def labels(self) -> list[tuple[str, int]]:
@@ -75,17 +83,72 @@ class Controller(Protocol):
 
     def evaluate(self, q: FloatArray, qd: FloatArray, x: FloatArray, x_des: FloatArray,
                  xd_des: FloatArray, c: FloatArray, feedthrough: bool = False) -> Evaluation:
-        """Evaluate the law at one instant (``feedthrough``: also ``K_v``)."""
+        """
+        Evaluate the law at one instant (``feedthrough``: also ``K_v``).
+
+        Parameters
+        ----------
+        q : ndarray, shape (n,)
+            Measured joint positions [rad].
+        qd : ndarray, shape (n,)
+            Measured joint velocities [rad/s].
+        x : ndarray, shape (3,)
+            Measured task-space (end-effector) position [m].
+        x_des : ndarray, shape (3,)
+            Reference position [m].
+        xd_des : ndarray, shape (3,)
+            Reference velocity [m/s].
+        c : ndarray, shape (dim,)
+            Estimates.
+        feedthrough : bool, optional
+            Also compute ``Evaluation.K_v``.
+
+        Returns
+        -------
+        Evaluation
+            Command, estimate rates and intermediate signals.
+
+        """
         ...
 
     def project(self, c: FloatArray) -> FloatArray:
-        """Project estimates onto their admissible set (in place; identity if none)."""
+        """
+        Project estimates onto their admissible set (in place; identity if none).
+
+        Parameters
+        ----------
+        c : ndarray, shape (dim,)
+            Estimates, modified in place.
+
+        Returns
+        -------
+        ndarray, shape (dim,)
+            ``c``, projected.
+
+        """
         ...
 
     def step(self, dt: float, q: FloatArray, qd: FloatArray, x: FloatArray,
              x_des: FloatArray, xd_des: FloatArray,
              c: FloatArray) -> tuple[Evaluation, FloatArray]:
-        """Take one sampled step: the command to hold for ``dt`` and the next estimates."""
+        """
+        Take one sampled step: the command to hold for ``dt`` and the next estimates.
+
+        Parameters
+        ----------
+        dt : float
+            Sample period [s].
+        q, qd, x, x_des, xd_des, c
+            As in :meth:`evaluate`.
+
+        Returns
+        -------
+        ev : Evaluation
+            The law at this sample; ``ev.qd_c`` is the command to hold [rad/s].
+        c_next : ndarray, shape (dim,)
+            Estimates at ``t + dt``.
+
+        """
         ...
 
 
@@ -96,6 +159,20 @@ def pinv(J_hat: FloatArray, damping: float = 0.0) -> FloatArray:
 
     ``J`` is 3 x n (a task-space Jacobian): the symmetric 3 x 3 ``A = J J^T + damping^2 I`` is
     inverted by its adjugate (numba compiles LAPACK calls for seconds; this, at once).
+
+    Parameters
+    ----------
+    J_hat : ndarray, shape (3, n)
+        Task-space Jacobian (estimate) [m/rad].
+    damping : float, optional
+        Damping of the least squares, in the units of ``J_hat`` [m/rad]; 0: plain
+        pseudo-inverse.
+
+    Returns
+    -------
+    ndarray, shape (n, 3)
+        ``J_hat^+`` [rad/m].
+
     """
     A = J_hat @ J_hat.T
     a, b, c = A[0, 0] + damping ** 2, A[0, 1], A[0, 2]
@@ -113,8 +190,22 @@ def limit_command(u: FloatArray, limit: float) -> tuple[FloatArray, float]:
     """
     Scale ``u`` uniformly so that ``max |u_i| <= limit`` (0 = no limit): not in the paper.
 
-    Keeps the direction of the joint velocity command; returns the scaled command and the
-    factor applied.
+    Keeps the direction of the joint velocity command.
+
+    Parameters
+    ----------
+    u : ndarray, shape (n,)
+        Joint velocity command [rad/s].
+    limit : float
+        Largest allowed ``|u_i|`` [rad/s]; <= 0: no limit.
+
+    Returns
+    -------
+    u : ndarray, shape (n,)
+        Scaled command [rad/s] (``u`` itself if within the limit).
+    factor : float
+        Scale applied, in (0, 1].
+
     """
     peak = float(np.abs(u).max()) if u.size else 0.0
     if limit <= 0 or peak <= limit:

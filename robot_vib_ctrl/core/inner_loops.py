@@ -63,20 +63,67 @@ class InnerLoop:
     n_states: int
 
     def initial_state(self, q0: FloatArray, gravity0: FloatArray) -> FloatArray:
-        """Return the state at t = 0 of a robot holding ``q0`` at rest against ``gravity0``."""
+        """
+        Return the state at t = 0 of a robot holding ``q0`` at rest against ``gravity0``.
+
+        Parameters
+        ----------
+        q0 : ndarray, shape (n,)
+            Joint positions [rad].
+        gravity0 : ndarray, shape (n,)
+            Gravity torque G(q0) of the true model [N m].
+
+        Returns
+        -------
+        ndarray, shape (n_states,)
+            Loop state ``s``; its first n entries are ``q_c`` [rad].
+
+        """
         raise NotImplementedError
 
     def torque(self, q: FloatArray, qd: FloatArray, s: FloatArray, qd_c: FloatArray) -> FloatArray:
-        """Motor torque [N m], shape (n,)."""
+        """
+        Return the motor torque.
+
+        Parameters
+        ----------
+        q : ndarray, shape (n,)
+            Joint positions [rad].
+        qd : ndarray, shape (n,)
+            Joint velocities [rad/s].
+        s : ndarray, shape (n_states,)
+            Loop state (first n entries: ``q_c`` [rad]).
+        qd_c : ndarray, shape (n,)
+            Joint velocity command [rad/s].
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            tau [N m].
+
+        """
         raise NotImplementedError
 
     def state_rate(self, q: FloatArray, qd: FloatArray, s: FloatArray,
                    qd_c: FloatArray) -> FloatArray:
-        """Time derivative of the internal state."""
+        """
+        Return the time derivative of the internal state.
+
+        Parameters
+        ----------
+        q, qd, s, qd_c
+            As in :meth:`torque`.
+
+        Returns
+        -------
+        ndarray, shape (n_states,)
+            ``ds/dt`` (first n entries: ``qd_c`` [rad/s]).
+
+        """
         raise NotImplementedError
 
     def linear_parts(self) -> LinearParts:
-        """Constant Jacobians used by the implicit integrator."""
+        """Return the constant Jacobians used by the implicit integrator."""
         raise NotImplementedError
 
 
@@ -86,6 +133,16 @@ class PIVelocityLoop(InnerLoop):
 
     Optional torque limit ``tau_max`` (saturation per joint; 0 or absent = none).  With
     non-diagonal gains and a limit this is the "other manufacturer" PI variant.
+
+    Parameters
+    ----------
+    K_d : ndarray, shape (n, n)
+        Velocity gain [N m s/rad].
+    K_i : ndarray, shape (n, n)
+        Position gain [N m/rad].
+    tau_max : ndarray, shape (n,), optional
+        Torque limit per joint [N m].
+
     """
 
     kind = 'pi'
@@ -97,7 +154,22 @@ class PIVelocityLoop(InnerLoop):
         self.tau_max = tau_max
 
     def initial_state(self, q0, gravity0):
-        """q_c(0) such that the loop holds q0 at rest: ``K_i (q_c - q0) = G(q0)``."""
+        """
+        Return q_c(0) such that the loop holds q0 at rest: ``K_i (q_c - q0) = G(q0)``.
+
+        Parameters
+        ----------
+        q0 : ndarray, shape (n,)
+            Joint positions [rad].
+        gravity0 : ndarray, shape (n,)
+            G(q0) [N m].
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            q_c(0) [rad].
+
+        """
         return q0 + np.linalg.solve(self.K_i, gravity0)
 
     def torque(self, q, qd, s, qd_c):
@@ -120,7 +192,21 @@ class PIDGravityLoop(InnerLoop):
 
     ``tau = -K_d (qd - qd_c) - K_p (q - q_c) - K_i int (q - q_c) + G_nom(q)``,
     with ``G_nom`` the manufacturer's nominal gravity model (scaled by ``gravity_scale`` to
-    represent a model error).  State ``s = [q_c, int (q - q_c)]``.
+    represent a model error).  State ``s = [q_c, int (q - q_c)]``, shape (2n,).
+
+    Parameters
+    ----------
+    K_d : ndarray, shape (n, n)
+        Velocity gain [N m s/rad].
+    K_p : ndarray, shape (n, n)
+        Position gain [N m/rad].
+    K_i : ndarray, shape (n, n)
+        Integral gain [N m/(rad s)].
+    gravity : callable
+        ``gravity(q)``: G_nom(q), shape (n,) [N m], for q of shape (n,) [rad].
+    gravity_scale : float, optional
+        Factor on G_nom (1: exact model).
+
     """
 
     kind = 'pid_gravity'
@@ -133,7 +219,22 @@ class PIDGravityLoop(InnerLoop):
         self._gravity, self.gravity_scale = gravity, gravity_scale
 
     def initial_state(self, q0, gravity0):
-        """Hold q0: integral state carries the part of gravity the model misses."""
+        """
+        Return the state holding q0: the integral state carries what the gravity model misses.
+
+        Parameters
+        ----------
+        q0 : ndarray, shape (n,)
+            Joint positions [rad].
+        gravity0 : ndarray, shape (n,)
+            G(q0) of the true model [N m].
+
+        Returns
+        -------
+        ndarray, shape (2n,)
+            ``[q_c, int (q - q_c)]`` at t = 0: q0 [rad], then the integral state [rad s].
+
+        """
         n = self.n
         s = np.zeros(2 * n)
         s[:n] = q0
@@ -165,6 +266,22 @@ def make_inner_loop(p: Mapping[str, Any], n: int,
     ``type`` is ``pi`` (30) or ``pid_gravity`` (defaults and ranges:
     :mod:`robot_vib_ctrl.core.schema`).  Gains accept a scalar, n values (diagonal) or n*n
     values (full matrix, row-major).
+
+    Parameters
+    ----------
+    p : mapping
+        The ``inner_loop`` section: ``type``, ``K_d`` [N m s/rad], ``K_i``, and ``tau_max``
+        [N m] (``pi``) or ``K_p`` [N m/rad] and ``gravity_scale`` (``pid_gravity``).
+    n : int
+        Number of joints.
+    gravity : callable
+        ``gravity(q)``: nominal G(q), shape (n,) [N m], for q of shape (n,) [rad]
+        (``pid_gravity`` only).
+
+    Returns
+    -------
+    InnerLoop
+
     """
     S = Section('sim_robot', 'inner_loop.')
     S.check(p)

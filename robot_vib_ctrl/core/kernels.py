@@ -2,7 +2,9 @@
 Compiled (numba) kernels of the hot paths: the regressor algebra and small dense solves.
 
 They are plain loops over small arrays, compiled once (``cache=True`` keeps the machine code
-in ``__pycache__``).  Each is checked against its numpy definition in the tests.
+in ``__pycache__``).  The tests check them through the regressor classes and the controller
+that call them (test_model.py: the kinematic and excitation regressors against their
+definitions, (6) and (8), over random states).
 """
 
 from numba import njit
@@ -12,10 +14,25 @@ import numpy as np
 @njit(cache=True)
 def dh_axes(q, alpha):
     """
-    Orientation chain of a revolute DH arm: joint axes ``z`` (n, 3) and DH frames ``R`` (n, 3, 3).
+    Compute the orientation chain of a revolute DH arm: joint axes and DH frame orientations.
 
     ``R_i = R_{i-1} Rz(q_i) Rx(alpha_i)`` from the base frame; ``z[i]`` is the axis of joint i+1,
     the z column of ``R_{i-1} Rz(q_i)``.  (Tested against Pinocchio's joint placements.)
+
+    Parameters
+    ----------
+    q : ndarray, shape (n,)
+        Joint positions [rad].
+    alpha : ndarray, shape (n,)
+        DH twists [rad].
+
+    Returns
+    -------
+    z : ndarray, shape (n, 3)
+        Unit joint axes in the base frame.
+    R : ndarray, shape (n, 3, 3)
+        Rotation of DH frame i+1 in the base frame (row i).
+
     """
     n = q.shape[0]
     z = np.empty((n, 3))
@@ -38,9 +55,26 @@ def dh_axes(q, alpha):
 @njit(cache=True)
 def unit_jacobians(z, R, idx, mask):
     """
-    Jacobians of body-fixed unit vectors: ``out[k, j] = (z_j x u_k) mask[k, j]``, (K, n, 3).
+    Return the Jacobians of body-fixed unit vectors: ``out[k, j] = (z_j x u_k) mask[k, j]``.
 
     ``u_k`` is row ``idx[k]`` of the table ``[z_0..z_{n-1}, R_0[:,0], R_0[:,1], R_0[:,2], ...]``.
+
+    Parameters
+    ----------
+    z : ndarray, shape (n, 3)
+        Joint axes (:func:`dh_axes`).
+    R : ndarray, shape (n, 3, 3)
+        DH frame orientations (:func:`dh_axes`).
+    idx : ndarray of int64, shape (K,)
+        Row of each unit vector in the table above.
+    mask : ndarray, shape (K, n)
+        1.0 where joint j moves vector k, else 0.0.
+
+    Returns
+    -------
+    ndarray, shape (K, n, 3)
+        ``d u_k / d q_j`` [1/rad].
+
     """
     n = z.shape[0]
     K = idx.shape[0]
@@ -66,6 +100,23 @@ def kinematic_terms(units, theta, qd):
     Return ``J_hat = sum_k theta_k dU_k`` (3, n) and ``Y(q, qd)`` (3, p) of (6).
 
     Both from the unit Jacobians of the p kinematic vectors (the first p rows of ``units``).
+
+    Parameters
+    ----------
+    units : ndarray, shape (K, n, 3)
+        Unit Jacobians (:func:`unit_jacobians`), K >= p [1/rad].
+    theta : ndarray, shape (p,)
+        Kinematic parameters (DH lengths) [m].
+    qd : ndarray, shape (n,)
+        Joint velocities [rad/s].
+
+    Returns
+    -------
+    J_hat : ndarray, shape (3, n)
+        Jacobian for ``theta`` [m/rad].
+    Y : ndarray, shape (3, p)
+        Kinematic regressor, ``Y theta = J qd`` [1/s].
+
     """
     p, n = theta.shape[0], units.shape[1]
     J = np.zeros((3, n))
@@ -81,9 +132,24 @@ def kinematic_terms(units, theta, qd):
 @njit(cache=True)
 def excitation_Q(B, y, iu0, iu1):
     """
-    Regressor Q(q, y) of (8) from the basis ``B`` (r, n, 3), shape (n, m_bar).
+    Return the regressor Q(q, y) of (8) from the basis ``B`` of Gamma(q).
 
     Column (k, l): ``Gamma_k Gamma_l^T y (+ Gamma_l Gamma_k^T y if k != l)``.
+
+    Parameters
+    ----------
+    B : ndarray, shape (r, n, 3)
+        Basis ``Gamma_k(q)`` of ``Gamma = sum_k p_k Gamma_k`` (p in [kg m]).
+    y : ndarray, shape (n,)
+        Joint-space vector (the controller's z [rad/s]).
+    iu0, iu1 : ndarray of int64, shape (m_bar,)
+        k and l of each column, k <= l (``numpy.triu_indices(r)``).
+
+    Returns
+    -------
+    ndarray, shape (n, m_bar)
+        Q(q, y), in the units of ``y``.
+
     """
     r, n = B.shape[0], B.shape[1]
     g = np.zeros((r, 3))                       # Gamma_k^T y
@@ -107,7 +173,24 @@ def excitation_Q(B, y, iu0, iu1):
 
 @njit(cache=True)
 def excitation_G(B, Theta, iu0, iu1):
-    """Matrix G with ``Q(q, y) Theta = G y`` for all y, shape (n, n)."""
+    """
+    Return the matrix G with ``Q(q, y) Theta = G y`` for all y (Q of (8)).
+
+    Parameters
+    ----------
+    B : ndarray, shape (r, n, 3)
+        Basis ``Gamma_k(q)``, as in :func:`excitation_Q`.
+    Theta : ndarray, shape (m_bar,)
+        Coefficients (estimates of the products ``p_k p_l`` [kg^2 m^2]).
+    iu0, iu1 : ndarray of int64, shape (m_bar,)
+        As in :func:`excitation_Q`.
+
+    Returns
+    -------
+    ndarray, shape (n, n)
+        G, in the units of ``Theta``.
+
+    """
     n = B.shape[1]
     G = np.zeros((n, n))
     for col in range(iu0.shape[0]):
@@ -126,7 +209,20 @@ def excitation_G(B, Theta, iu0, iu1):
 
 @njit(cache=True)
 def paper_basis(q):
-    """Basis of the paper's Gamma, eqs. (31)-(32), shape (7, 5, 3)."""
+    """
+    Return the basis of the paper's Gamma, eqs. (31)-(32).
+
+    Parameters
+    ----------
+    q : ndarray, shape (5,)
+        Joint positions [rad].
+
+    Returns
+    -------
+    ndarray, shape (7, 5, 3)
+        ``Gamma_k(q)``, one per grouped parameter of :class:`regressors.PaperGamma`.
+
+    """
     s1, s2, s3, s4 = np.sin(q[0]), np.sin(q[1]), np.sin(q[2]), np.sin(q[3])
     c1, c2, c3 = np.cos(q[0]), np.cos(q[1]), np.cos(q[2])
     B = np.zeros((7, 5, 3))
@@ -152,6 +248,25 @@ def rosenbrock2_W(Minv, dtau_dq, dtau_dqd, dtau_ds, dtau_du, dsdot_dq, dsdot_ds,
 
     J: ``qdd`` rows ``Minv [dtau_dq, dtau_dqd + dtau_du K_v, dtau_ds]``; ``sdot`` rows
     ``[dsdot_dq, dsdot_du K_v, dsdot_ds]``; ``q`` rows ``[0, I, 0]``.
+
+    Parameters
+    ----------
+    Minv : ndarray, shape (n, n)
+        Inverse inertia M(q)^-1, upper triangle read [1/(kg m^2)].
+    dtau_dq, dtau_dqd, dtau_ds, dtau_du : ndarray, shapes (n, n), (n, n), (n, n_s), (n, n)
+        Inner-loop torque Jacobians (:class:`inner_loops.LinearParts`).
+    dsdot_dq, dsdot_ds, dsdot_du : ndarray, shapes (n_s, n), (n_s, n_s), (n_s, n)
+        Inner-loop state-rate Jacobians.
+    K_v : ndarray, shape (n, n)
+        Controller feedthrough ``d qd_c / d qd`` (zeros if none).
+    gh : float
+        ``gamma h``: Rosenbrock parameter times the step [s].
+
+    Returns
+    -------
+    ndarray, shape (2n + n_s, 2n + n_s)
+        W.
+
     """
     n, ns = Minv.shape[0], dsdot_ds.shape[0]
     d = 2 * n + ns
@@ -170,7 +285,24 @@ def rosenbrock2_W(Minv, dtau_dq, dtau_dqd, dtau_ds, dtau_du, dsdot_dq, dsdot_ds,
 
 @njit(cache=True)
 def basis_times(p, B, xi):
-    """``Gamma(q) xi = sum_k p_k B_k xi`` for a basis B (r, n, 3), shape (n,)."""
+    """
+    Return ``Gamma(q) xi = sum_k p_k B_k xi`` for a basis B of Gamma(q) (see (1)).
+
+    Parameters
+    ----------
+    p : ndarray, shape (r,)
+        Grouped parameters [kg m].
+    B : ndarray, shape (r, n, 3)
+        Basis ``Gamma_k(q)``.
+    xi : ndarray, shape (3,)
+        Base acceleration [m/s^2].
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        Generalised vibration force [N m].
+
+    """
     out = np.zeros(B.shape[1])
     for k in range(B.shape[0]):
         for i in range(B.shape[1]):

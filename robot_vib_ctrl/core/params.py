@@ -1,5 +1,5 @@
 """
-Reading validated numbers from flat ``ros__parameters`` mappings.
+Reading validated numbers from a scenario section (the schema's readers build on it).
 
 Every error is a ``ValueError`` whose message names the parameter (with its dotted prefix).
 """
@@ -46,15 +46,6 @@ def vector(p: Mapping[str, Any], key: str, size: int, prefix: str = '', *, defau
     return value
 
 
-def scalar(p: Mapping[str, Any], key: str, prefix: str = '', *, default=None,
-           minimum: float | None = None, strict: bool = False) -> float:
-    """Parameter ``key`` as one float, validated like :func:`vector`."""
-    return float(vector(p, key, 1, prefix, default=default, minimum=minimum, strict=strict)[0])
-
-
 def section(p: Mapping[str, Any], key: str) -> dict[str, Any]:
-    """Sub-mapping of dotted keys ``key.*`` (also accepts a nested dict under ``key``)."""
-    out = dict(p.get(key, {}) or {})
-    pre = key + '.'
-    out.update({k[len(pre):]: v for k, v in p.items() if k.startswith(pre)})
-    return out
+    """Return the nested sub-mapping ``p[key]`` (empty when absent)."""
+    return dict(p.get(key, {}) or {})

@@ -37,17 +37,21 @@ def rosenbrock2_step(f: Callable[[float, FloatArray], FloatArray],
     Parameters
     ----------
     f : callable
-        ``f(t, y) -> ydot``.
+        ``f(t, y) -> ydot``, shape (d,).
     solve : callable
-        ``solve(b)`` returns ``k`` with ``(I - ROSENBROCK2_GAMMA h J) k = b``.
-    t, y, h : float, ndarray, float
-        Time [s], state, step [s].
-    f0 : ndarray, optional
+        ``solve(b)`` returns ``k`` with ``(I - ROSENBROCK2_GAMMA h J) k = b``, shape (d,).
+    t : float
+        Time [s].
+    y : ndarray, shape (d,)
+        State at ``t``.
+    h : float
+        Step [s].
+    f0 : ndarray, shape (d,), optional
         ``f(t, y)`` if the caller already has it.
 
     Returns
     -------
-    ndarray
+    ndarray, shape (d,)
         State at ``t + h``.
 
     """
@@ -83,12 +87,44 @@ class Plant:
         self._no_K_v = np.zeros((n, n))
 
     def initial_state(self, q0: FloatArray, qd0: FloatArray) -> FloatArray:
-        """Plant state at rest-holding start: loop state from :meth:`InnerLoop.initial_state`."""
+        """
+        Return the plant state at a rest-holding start (loop: :meth:`InnerLoop.initial_state`).
+
+        Parameters
+        ----------
+        q0 : ndarray, shape (n,)
+            Joint positions [rad].
+        qd0 : ndarray, shape (n,)
+            Joint velocities [rad/s].
+
+        Returns
+        -------
+        ndarray, shape (dim,)
+            ``y = [q0, qd0, s0]``, ``dim = 2n + n_s``.
+
+        """
         s0 = self.inner.initial_state(q0, self.robot.gravity(q0))
         return np.concatenate([q0, qd0, s0])
 
     def split(self, y: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Return views ``q, qd, s`` of a plant state."""
+        """
+        Return views ``q, qd, s`` of a plant state.
+
+        Parameters
+        ----------
+        y : ndarray, shape (dim,)
+            Plant state.
+
+        Returns
+        -------
+        q : ndarray, shape (n,)
+            Joint positions [rad].
+        qd : ndarray, shape (n,)
+            Joint velocities [rad/s].
+        s : ndarray, shape (n_s,)
+            Hidden loop state.
+
+        """
         n = self.n
         return y[:n], y[n:2 * n], y[2 * n:self.dim]
 
@@ -97,6 +133,21 @@ class Plant:
         Right-hand side of (1) with the hidden loop: ``[qd, qdd, sdot]``.
 
         ``qdd = M^-1 (tau + Gamma(q) xi - C qd - G)`` via Pinocchio's ABA.
+
+        Parameters
+        ----------
+        t : float
+            Time [s] (gives xi(t)).
+        y : ndarray, shape (dim,)
+            Plant state ``[q, qd, s]``.
+        qd_c : ndarray, shape (n,)
+            Joint velocity command [rad/s].
+
+        Returns
+        -------
+        ndarray, shape (dim,)
+            ``[qd [rad/s], qdd [rad/s^2], sdot]``.
+
         """
         n = self.n
         q, qd, s = y[:n], y[n:2 * n], y[2 * n:]
@@ -113,7 +164,15 @@ class Plant:
         """
         Prepare ``W = I - gamma h J`` at configuration q (kept as its inverse, size 2n + n_s).
 
-        ``K_v = d qd_c / d qd`` is the controller's direct feedthrough (continuous mode only).
+        Parameters
+        ----------
+        q : ndarray, shape (n,)
+            Joint positions [rad] at which M(q)^-1 is taken.
+        h : float
+            Step [s].
+        K_v : ndarray, shape (n, n), optional
+            The controller's direct feedthrough ``d qd_c / d qd`` (continuous mode only).
+
         """
         Minv = pin.computeMinverse(self.robot.model, self.robot.data, q)
         L = self.lin
@@ -123,9 +182,41 @@ class Plant:
         self._W_inv = np.linalg.inv(W)
 
     def solve_W(self, b: FloatArray) -> FloatArray:
-        """Solve with the last prepared W (plant block)."""
+        """
+        Solve ``W k = b`` with the last W of :meth:`factor_W` (plant block).
+
+        Parameters
+        ----------
+        b : ndarray, shape (dim,)
+            Right-hand side.
+
+        Returns
+        -------
+        ndarray, shape (dim,)
+            k.
+
+        """
         return self._W_inv @ b
 
     def step(self, t: float, y: FloatArray, qd_c: FloatArray, h: float) -> FloatArray:
-        """Advance the plant by h with the command held, using the W of :meth:`factor_W`."""
+        """
+        Advance the plant by h with the command held, using the W of :meth:`factor_W`.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        y : ndarray, shape (dim,)
+            Plant state at ``t``.
+        qd_c : ndarray, shape (n,)
+            Joint velocity command held over the step [rad/s].
+        h : float
+            Step [s].
+
+        Returns
+        -------
+        ndarray, shape (dim,)
+            Plant state at ``t + h``.
+
+        """
         return rosenbrock2_step(lambda tt, yy: self.rate(tt, yy, qd_c), self.solve_W, t, y, h)

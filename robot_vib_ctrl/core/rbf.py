@@ -9,7 +9,24 @@ FloatArray = NDArray[np.float64]
 
 @njit(cache=True)
 def rbf_basis(y, centres, inv_eta2):
-    """Basis vector S(y) of (3): ``exp(-|y - mu_k|^2 / eta^2)``, shape (iota,)."""
+    """
+    Evaluate the basis vector S(y) of (3): ``s_k(y) = exp(-|y - mu_k|^2 / eta^2)``.
+
+    Parameters
+    ----------
+    y : ndarray, shape (l,)
+        Network input (the controller's ``Z_bar = (q, qd_r)``, l = 2n: [rad] and [rad/s]).
+    centres : ndarray, shape (iota, l)
+        Gaussian centres mu_k, in the units of ``y``.
+    inv_eta2 : float
+        ``1 / eta^2`` of the width eta, in the inverse squared units of ``y``.
+
+    Returns
+    -------
+    ndarray, shape (iota,)
+        Activations s_k(y) in (0, 1] (dimensionless).
+
+    """
     out = np.empty(centres.shape[0])
     for k in range(centres.shape[0]):
         d2 = 0.0
@@ -43,7 +60,26 @@ class RBFNetwork:
 
     @classmethod
     def diagonal(cls, nodes: int, dim: int, span: float, width: float) -> 'RBFNetwork':
-        """``nodes`` centres ``c 1_l`` with c evenly spaced in [-span, span] (l = dim)."""
+        """
+        Build a network of ``nodes`` centres ``c 1_l``, c evenly spaced in [-span, span].
+
+        Parameters
+        ----------
+        nodes : int
+            Number of centres iota (>= 1; a single one sits at 0).
+        dim : int
+            Input dimension l.
+        span : float
+            Half-range of the centres, in the units of the input.
+        width : float
+            Width eta (> 0), in the units of the input.
+
+        Returns
+        -------
+        RBFNetwork
+            Centres of shape (nodes, dim).
+
+        """
         if int(nodes) < 1:
             raise ValueError('parameter controller.rbf.nodes must be >= 1')
         c = np.linspace(-span, span, int(nodes)) if nodes > 1 else np.zeros(1)

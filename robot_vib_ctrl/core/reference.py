@@ -17,6 +17,16 @@ class PaperTrajectory:
 
     The paper's values (the schema's defaults): c = (0.2, 0.2, 0.4) m, radii (0.1, 0.1, 0.2) m,
     w = pi/12.5 rad/s.
+
+    Parameters
+    ----------
+    centre : array_like, shape (3,)
+        Centre c [m].
+    radii : array_like, shape (3,)
+        ``(r_x, r_y, r_z)`` [m].
+    omega : float
+        Angular rate w [rad/s].
+
     """
 
     kind = 'paper'
@@ -26,7 +36,22 @@ class PaperTrajectory:
         self._c, self._r = tuple(map(float, self.centre)), tuple(map(float, self.radii))
 
     def __call__(self, t: float) -> tuple[FloatArray, FloatArray]:
-        """``(x_des(t), xd_des(t))``, each shape (3,) [m], [m/s]."""
+        """
+        Return ``(x_des(t), xd_des(t))``.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+
+        Returns
+        -------
+        x_des : ndarray, shape (3,)
+            Position [m].
+        xd_des : ndarray, shape (3,)
+            Velocity [m/s].
+
+        """
         w = self.omega
         c, s = math.cos(w * t), math.sin(w * t)
         (cx, cy, cz), (rx, ry, rz) = self._c, self._r
@@ -35,7 +60,15 @@ class PaperTrajectory:
 
 
 class FixedPoint:
-    """Constant reference x_des = point, xd_des = 0."""
+    """
+    Constant reference x_des = point, xd_des = 0.
+
+    Parameters
+    ----------
+    point : array_like, shape (3,)
+        The point [m].
+
+    """
 
     kind = 'point'
 
@@ -43,7 +76,22 @@ class FixedPoint:
         self.point = np.asarray(point, dtype=float)
 
     def __call__(self, t: float) -> tuple[FloatArray, FloatArray]:
-        """``(x_des, 0)``."""
+        """
+        Return ``(x_des, 0)``.
+
+        Parameters
+        ----------
+        t : float
+            Time [s] (unused).
+
+        Returns
+        -------
+        x_des : ndarray, shape (3,)
+            The point [m].
+        xd_des : ndarray, shape (3,)
+            Zeros [m/s].
+
+        """
         return self.point.copy(), np.zeros(3)
 
 
@@ -54,6 +102,20 @@ class PointToPoint:
     Then it holds the point: position and velocity continuous at both ends, zero velocity and
     acceleration at the goal (a retarget from a moving reference, e.g. an RViz click, without a
     step).
+
+    Parameters
+    ----------
+    x0 : array_like, shape (3,)
+        Start position [m].
+    v0 : array_like, shape (3,)
+        Start velocity [m/s].
+    point : array_like, shape (3,)
+        Goal [m].
+    t0 : float
+        Start time [s].
+    duration : float
+        Time to reach the goal [s], > 0.
+
     """
 
     kind = 'move'
@@ -71,7 +133,22 @@ class PointToPoint:
         self.point, self.t0, self.duration = p, float(t0), T
 
     def __call__(self, t: float) -> tuple[FloatArray, FloatArray]:
-        """``(x_des(t), xd_des(t))``; before ``t0`` the start, after the end the goal."""
+        """
+        Return ``(x_des(t), xd_des(t))``; before ``t0`` the start, after the end the goal.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+
+        Returns
+        -------
+        x_des : ndarray, shape (3,)
+            Position [m].
+        xd_des : ndarray, shape (3,)
+            Velocity [m/s].
+
+        """
         s = min(max(t - self.t0, 0.0), self.duration)
         if s >= self.duration:
             return self.point.copy(), np.zeros(3)
@@ -88,6 +165,16 @@ class Retargetable:
     The reference node's ``/clicked_point``: :meth:`goto` starts a :class:`PointToPoint` from
     wherever the current reference is at that instant.  Goals outside the box
     ``[lower, upper]`` are refused with the reason.
+
+    Parameters
+    ----------
+    base : callable
+        Initial reference, ``base(t) -> (x_des, xd_des)`` [m], [m/s].
+    lower, upper : array_like, shape (3,)
+        Corners of the goal box [m], ``lower < upper``.
+    transition_time : float
+        Duration of each move to a new goal [s], > 0.
+
     """
 
     def __init__(self, base, lower, upper, transition_time: float):
@@ -101,7 +188,20 @@ class Retargetable:
         self.transition_time = float(transition_time)
 
     def check(self, point) -> str | None:
-        """Why ``point`` cannot be a goal, or None."""
+        """
+        Return why ``point`` cannot be a goal, or None.
+
+        Parameters
+        ----------
+        point : array_like, shape (3,)
+            Candidate goal [m].
+
+        Returns
+        -------
+        str or None
+            The reason, None if it is a valid goal.
+
+        """
         p = np.asarray(point, dtype=float)
         if p.shape != (3,) or not np.all(np.isfinite(p)):
             return f'not a finite 3-D point: {p.tolist()}'
@@ -111,7 +211,17 @@ class Retargetable:
         return None
 
     def goto(self, point, t0: float) -> None:
-        """Move to ``point`` from the reference's state at ``t0`` (check it first)."""
+        """
+        Move to ``point`` from the reference's state at ``t0`` (check it first).
+
+        Parameters
+        ----------
+        point : array_like, shape (3,)
+            Goal [m]; ValueError with the reason of :meth:`check` if refused.
+        t0 : float
+            Start time of the move [s].
+
+        """
         why = self.check(point)
         if why is not None:
             raise ValueError(why)
@@ -127,6 +237,16 @@ def make_retargetable(p: Mapping[str, Any]) -> Retargetable:
     Build :func:`make_reference` with a goal box for new goals.
 
     The box is ``workspace_min``/``workspace_max`` [m]; ``transition_time`` [s] of new goals.
+
+    Parameters
+    ----------
+    p : mapping
+        The ``reference`` section.
+
+    Returns
+    -------
+    Retargetable
+
     """
     S = Section('reference')
     return Retargetable(make_reference(p), S.vector(p, 'workspace_min', 3, broadcast=False),
@@ -140,6 +260,18 @@ def make_reference(p: Mapping[str, Any]):
 
     ``type: paper`` (29) or ``type: point`` with ``point`` (defaults and ranges:
     :mod:`robot_vib_ctrl.core.schema`).
+
+    Parameters
+    ----------
+    p : mapping
+        The ``reference`` section: ``type``, ``centre`` and ``radii`` [m], ``omega`` [rad/s],
+        ``point`` [m].
+
+    Returns
+    -------
+    PaperTrajectory or FixedPoint
+        Callable ``t -> (x_des, xd_des)`` [m], [m/s].
+
     """
     S = Section('reference')
     S.check(p)

@@ -48,6 +48,14 @@ class UnitJacobians:
     Jacobians of unit vectors fixed in bodies: ``out[k, :, j] = z_j x u_k`` for j <= body(k).
 
     Built once for a list of :class:`BodyVector`; evaluation is a few vectorised numpy calls.
+
+    Parameters
+    ----------
+    robot : Robot
+        Gives the joint axes.
+    vectors : list of BodyVector
+        The K vectors u_k.
+
     """
 
     def __init__(self, robot: Robot, vectors: list[BodyVector]):
@@ -59,11 +67,39 @@ class UnitJacobians:
         self.mask = np.array([[j <= v.body for j in range(n)] for v in vectors], float)
 
     def __call__(self, q: FloatArray) -> FloatArray:
-        """Return the unit Jacobians at q, shape (K, n, 3) (row j is ``d u_k / dq_j``)."""
+        """
+        Return the unit Jacobians at q.
+
+        Parameters
+        ----------
+        q : ndarray, shape (n,)
+            Joint positions [rad].
+
+        Returns
+        -------
+        ndarray, shape (K, n, 3)
+            ``out[k, j] = d u_k / dq_j`` [1/rad].
+
+        """
         return self.from_axes(*self.robot.joint_axes(q))
 
     def from_axes(self, z: FloatArray, R: FloatArray) -> FloatArray:
-        """Return the same, from precomputed :meth:`Robot.joint_axes` output."""
+        """
+        Return the unit Jacobians from precomputed :meth:`Robot.joint_axes` output.
+
+        Parameters
+        ----------
+        z : ndarray, shape (n, 3)
+            Joint axes.
+        R : ndarray, shape (n, 3, 3)
+            DH frame orientations.
+
+        Returns
+        -------
+        ndarray, shape (K, n, 3)
+            As :meth:`__call__` [1/rad].
+
+        """
         return unit_jacobians(z, R, self.idx, self.mask)
 
 
@@ -87,6 +123,14 @@ class KinematicRegressor:
     ``theta`` holds the non-zero DH lengths (``a_i``, ``d_i``) that move with q (the base offset
     ``d_1`` does not enter the Jacobian and is dropped).  The structure comes from the robot
     description's joint axes and twists only; the values of the lengths never enter ``Y``.
+
+    Parameters
+    ----------
+    robot : Robot
+        Nominal model (its DH table says which lengths are non-zero).
+    rng : numpy.random.Generator, optional
+        Draws the probe configurations (default: seed 0).
+
     """
 
     def __init__(self, robot: Robot, rng: np.random.Generator | None = None):
@@ -109,12 +153,42 @@ class KinematicRegressor:
         return len(self.vectors)
 
     def Y(self, q: FloatArray, qd: FloatArray) -> FloatArray:
-        """Return the kinematic regressor of (6), shape (3, p) (the controller's kernel)."""
+        """
+        Return the kinematic regressor of (6) (the controller's kernel).
+
+        Parameters
+        ----------
+        q : ndarray, shape (n,)
+            Joint positions [rad].
+        qd : ndarray, shape (n,)
+            Joint velocities [rad/s].
+
+        Returns
+        -------
+        ndarray, shape (3, p)
+            ``Y(q, qd)`` with ``Y theta = J(q) qd`` [1/s].
+
+        """
         return kinematic_terms(self._unit(q), np.zeros(self.p),
                                np.ascontiguousarray(qd, dtype=float))[1]
 
     def J_hat(self, q: FloatArray, theta_hat: FloatArray) -> FloatArray:
-        """Estimated Jacobian built from theta_hat (used in (13)), shape (3, n)."""
+        """
+        Return the estimated Jacobian built from theta_hat (used in (13)).
+
+        Parameters
+        ----------
+        q : ndarray, shape (n,)
+            Joint positions [rad].
+        theta_hat : ndarray, shape (p,)
+            Estimated DH lengths [m].
+
+        Returns
+        -------
+        ndarray, shape (3, n)
+            ``J_hat(q)`` [m/rad].
+
+        """
         return kinematic_terms(self._unit(q), np.ascontiguousarray(theta_hat, dtype=float),
                                np.zeros(self.robot.n))[0]
 
@@ -130,6 +204,20 @@ class GammaModel:
     p: FloatArray
 
     def basis(self, q: FloatArray) -> FloatArray:
+        """
+        Return the basis ``Gamma_k(q)``.
+
+        Parameters
+        ----------
+        q : ndarray, shape (n,)
+            Joint positions [rad].
+
+        Returns
+        -------
+        ndarray, shape (r, n, 3)
+            ``Gamma_k(q)`` (p is in [kg m]).
+
+        """
         raise NotImplementedError
 
     def basis_from(self, q: FloatArray, units: FloatArray) -> FloatArray:
@@ -138,15 +226,57 @@ class GammaModel:
 
         The controller computes those Jacobians with its kinematic ones, once; a model without
         body vectors ignores them.
+
+        Parameters
+        ----------
+        q : ndarray, shape (n,)
+            Joint positions [rad].
+        units : ndarray, shape (len(vectors), n, 3)
+            Unit Jacobians of the model's ``vectors`` at q (:class:`UnitJacobians`) [1/rad];
+            (0, n, 3) for a model without them.
+
+        Returns
+        -------
+        ndarray, shape (r, n, 3)
+            ``Gamma_k(q)``.
+
         """
         return self.basis(q)
 
     def gamma(self, q: FloatArray) -> FloatArray:
-        """Gamma(q) of (1), shape (n, 3) [N m / (m/s^2)]."""
+        """
+        Return the random excitation matrix Gamma(q) of (1).
+
+        Parameters
+        ----------
+        q : ndarray, shape (n,)
+            Joint positions [rad].
+
+        Returns
+        -------
+        ndarray, shape (n, 3)
+            Gamma(q) [N m / (m/s^2)].
+
+        """
         return np.tensordot(self.p, self.basis(q), axes=1)
 
     def times(self, q: FloatArray, xi: FloatArray) -> FloatArray:
-        """Generalised vibration force Gamma(q) xi of (1), shape (n,) [N m]."""
+        """
+        Return the generalised vibration force Gamma(q) xi of (1).
+
+        Parameters
+        ----------
+        q : ndarray, shape (n,)
+            Joint positions [rad].
+        xi : ndarray, shape (3,)
+            Base acceleration [m/s^2].
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            Gamma(q) xi [N m].
+
+        """
         return basis_times(self.p, self.basis(q), xi)
 
     @property
@@ -162,6 +292,14 @@ class PhysicalGamma(GammaModel):
     The grouped parameters are first moments: for each DH length the length times the mass it
     carries, and ``m_i c_i`` for each centre-of-mass component.  They are reduced to a base set
     (QR with pivoting over random configurations) so that the basis is linearly independent.
+
+    Parameters
+    ----------
+    robot : Robot
+        True model (masses, centres of mass, DH table).
+    rng : numpy.random.Generator, optional
+        Draws the probe configurations (default: seed 1).
+
     """
 
     name = 'physical'
@@ -198,19 +336,75 @@ class PhysicalGamma(GammaModel):
         self._unit = UnitJacobians(robot, self.vectors)
 
     def basis(self, q: FloatArray) -> FloatArray:
-        """Basis Gamma_k(q) = -J_k(q)^T, shape (r, n, 3)."""
+        """
+        Return the basis ``Gamma_k(q) = -J_k(q)^T``.
+
+        Parameters
+        ----------
+        q : ndarray, shape (n,)
+            Joint positions [rad].
+
+        Returns
+        -------
+        ndarray, shape (r, n, 3)
+            ``Gamma_k(q)`` [1/rad].
+
+        """
         return -self._unit(q)
 
     def basis_from(self, q: FloatArray, units: FloatArray) -> FloatArray:
-        """Return the basis from the unit Jacobians of :attr:`vectors`: ``-units``."""
+        """
+        Return the basis from the unit Jacobians of :attr:`vectors`: ``-units``.
+
+        Parameters
+        ----------
+        q : ndarray, shape (n,)
+            Joint positions [rad] (unused).
+        units : ndarray, shape (r, n, 3)
+            Unit Jacobians of :attr:`vectors` at q [1/rad].
+
+        Returns
+        -------
+        ndarray, shape (r, n, 3)
+            ``Gamma_k(q)`` [1/rad].
+
+        """
         return -units
 
     def gamma(self, q: FloatArray) -> FloatArray:
-        """Physical Gamma(q) = -m J_com(q)^T, shape (n, 3), straight from Pinocchio."""
+        """
+        Return the physical Gamma(q) = -m J_com(q)^T, straight from Pinocchio.
+
+        Parameters
+        ----------
+        q : ndarray, shape (n,)
+            Joint positions [rad].
+
+        Returns
+        -------
+        ndarray, shape (n, 3)
+            Gamma(q) [N m / (m/s^2)].
+
+        """
         return -self.robot.total_mass * self.robot.com_jacobian(q).T
 
     def times(self, q: FloatArray, xi: FloatArray) -> FloatArray:
-        """Gamma(q) xi = -m J_com^T xi."""
+        """
+        Return Gamma(q) xi = -m J_com^T xi.
+
+        Parameters
+        ----------
+        q : ndarray, shape (n,)
+            Joint positions [rad].
+        xi : ndarray, shape (3,)
+            Base acceleration [m/s^2].
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            Gamma(q) xi [N m].
+
+        """
         return -self.robot.total_mass * (xi @ self.robot.com_jacobian(q))
 
 
@@ -221,6 +415,12 @@ class PaperGamma(GammaModel):
     Grouped parameters (7, hence Theta in R^28): ``m1 (l1 - lc1), m4 l3, m4 l2, m4 l1,
     m3 (l3 - lc3), m3 l2, m2 (l2 - lc2)``, with ``l_ci`` the distance of link i's centre of mass
     from joint i along the link (``l_i + com_x``).  Rows 4 and 5 are zero, as in the paper.
+
+    Parameters
+    ----------
+    desc : RobotDescription
+        True description of a 5-joint arm (masses [kg], ``a`` and ``com`` [m]).
+
     """
 
     name = 'paper'
@@ -235,12 +435,41 @@ class PaperGamma(GammaModel):
                            m[2] * (l_[2] - lc[2]), m[2] * l_[1], m[1] * (l_[1] - lc[1])])
 
     def basis(self, q: FloatArray) -> FloatArray:
-        """Basis of (31)-(32), shape (7, 5, 3)."""
+        """
+        Return the basis of (31)-(32).
+
+        Parameters
+        ----------
+        q : ndarray, shape (5,)
+            Joint positions [rad].
+
+        Returns
+        -------
+        ndarray, shape (7, 5, 3)
+            ``Gamma_k(q)``.
+
+        """
         return paper_basis(np.ascontiguousarray(q, dtype=float))
 
 
 def make_gamma(kind: str, robot: Robot, name: str = 'gamma') -> GammaModel:
-    """Gamma model by name: ``'physical'`` (default) or ``'paper'`` ((31)-(32))."""
+    """
+    Build the Gamma model by name: ``'physical'`` (default) or ``'paper'`` ((31)-(32)).
+
+    Parameters
+    ----------
+    kind : str
+        ``'physical'`` or ``'paper'``.
+    robot : Robot
+        Model whose description gives the true grouped parameters.
+    name : str, optional
+        Parameter named by the ValueError on a bad ``kind``.
+
+    Returns
+    -------
+    GammaModel
+
+    """
     if kind == 'physical':
         return PhysicalGamma(robot)
     if kind == 'paper':
@@ -255,6 +484,12 @@ class ExcitationRegressor:
     With ``Gamma = sum_k p_k Gamma_k``, ``Gamma Gamma^T y = sum_{k<=l} p_k p_l c_kl`` where
     ``c_kk = Gamma_k Gamma_k^T y`` and ``c_kl = (Gamma_k Gamma_l^T + Gamma_l Gamma_k^T) y``.
     So Theta = (p_k p_l)_{k<=l} (length r(r+1)/2) and the columns of Q are the c_kl.
+
+    Parameters
+    ----------
+    gamma : GammaModel
+        Structure of Gamma(q) (and its true p, for :meth:`Theta_true`).
+
     """
 
     def __init__(self, gamma: GammaModel):
@@ -267,17 +502,70 @@ class ExcitationRegressor:
         return len(self.iu[0])
 
     def Theta_true(self) -> FloatArray:
-        """Theta of (8) for the model's true grouped parameters."""
+        """
+        Return Theta of (8) for the model's true grouped parameters.
+
+        Returns
+        -------
+        ndarray, shape (m_bar,)
+            ``p_k p_l``, k <= l [kg^2 m^2].
+
+        """
         return np.outer(self.gamma.p, self.gamma.p)[self.iu]
 
     def Q_from_basis(self, B: FloatArray, y: FloatArray) -> FloatArray:
-        """Q(q, y) of (8) from a precomputed basis ``B = gamma.basis(q)``, shape (n, m_bar)."""
+        """
+        Return Q(q, y) of (8) from a precomputed basis ``B = gamma.basis(q)``.
+
+        Parameters
+        ----------
+        B : ndarray, shape (r, n, 3)
+            Basis ``Gamma_k(q)``.
+        y : ndarray, shape (n,)
+            Joint-space vector.
+
+        Returns
+        -------
+        ndarray, shape (n, m_bar)
+            Q(q, y), in the units of ``y``.
+
+        """
         return excitation_Q(B, np.ascontiguousarray(y, dtype=float), *self.iu)
 
     def Q(self, q: FloatArray, y: FloatArray) -> FloatArray:
-        """Return the excitation regressor Q of (8) at (q, y), shape (n, m_bar)."""
+        """
+        Return the excitation regressor Q of (8) at (q, y).
+
+        Parameters
+        ----------
+        q : ndarray, shape (n,)
+            Joint positions [rad].
+        y : ndarray, shape (n,)
+            Joint-space vector.
+
+        Returns
+        -------
+        ndarray, shape (n, m_bar)
+            Q(q, y), in the units of ``y``.
+
+        """
         return self.Q_from_basis(self.gamma.basis(q), y)
 
     def G_hat(self, B: FloatArray, Theta_hat: FloatArray) -> FloatArray:
-        """Matrix ``G`` with ``Q(q, y) Theta_hat = G y`` for all y (Q is linear in y), (n, n)."""
+        """
+        Return the matrix ``G`` with ``Q(q, y) Theta_hat = G y`` for all y (Q is linear in y).
+
+        Parameters
+        ----------
+        B : ndarray, shape (r, n, 3)
+            Basis ``Gamma_k(q)``.
+        Theta_hat : ndarray, shape (m_bar,)
+            Estimate of Theta of (8).
+
+        Returns
+        -------
+        ndarray, shape (n, n)
+            G, in the units of ``Theta_hat``.
+
+        """
         return excitation_G(B, np.ascontiguousarray(Theta_hat, dtype=float), *self.iu)

@@ -66,6 +66,20 @@ class RobotDescription:
         ``com`` holds 3 values per link; ``inertia`` holds 6 per link in the order
         ``Ixx, Iyy, Izz, Ixy, Ixz, Iyz`` (tensor entries, not negated products).
         Raises ``ValueError`` naming the offending parameter.
+
+        Parameters
+        ----------
+        p : mapping
+            ``joints`` (n names); n values each of ``d``, ``a`` [m], ``alpha`` [rad] and
+            ``mass`` [kg]; ``com``, 3n values [m]; ``inertia``, 6n values [kg m^2]; optional
+            ``gravity``, 3 values [m/s^2].
+        prefix : str, optional
+            Prefix of the parameter names in error messages.
+
+        Returns
+        -------
+        RobotDescription
+
         """
         joints = p.get('joints')
         if not joints or not all(isinstance(j, str) and j for j in joints):
@@ -92,9 +106,22 @@ class RobotDescription:
     @classmethod
     def kinematic(cls, p: Mapping[str, Any], prefix: str = 'robot.') -> 'RobotDescription':
         """
-        Kinematics only (joints and DH table), as a datasheet gives it.
+        Build the kinematics only (joints and DH table), as a datasheet gives it.
 
         Masses and inertias are placeholders: use this for kinematic structure, never dynamics.
+
+        Parameters
+        ----------
+        p : mapping
+            ``joints`` (n names), ``d``, ``a`` [m] and ``alpha`` [rad] (n each); other keys are
+            ignored.
+        prefix : str, optional
+            Prefix of the parameter names in error messages.
+
+        Returns
+        -------
+        RobotDescription
+
         """
         joints = p.get('joints') or []
         n = len(joints)
@@ -104,7 +131,20 @@ class RobotDescription:
                                               if k in p}}, prefix)
 
     def link_placement(self, i: int) -> pin.SE3:
-        """Return the fixed part ``Tz(d_i) Tx(a_i) Rx(alpha_i)`` of DH row i (0-based)."""
+        """
+        Return the fixed part ``Tz(d_i) Tx(a_i) Rx(alpha_i)`` of DH row i (0-based).
+
+        Parameters
+        ----------
+        i : int
+            Row, 0-based.
+
+        Returns
+        -------
+        pinocchio.SE3
+            The transform (translation [m]).
+
+        """
         return pin.SE3(pin.utils.rotate('x', float(self.alpha[i])),
                        np.array([self.a[i], 0.0, self.d[i]]))
 
@@ -114,6 +154,17 @@ def build_model(desc: RobotDescription) -> pin.Model:
     Turn a :class:`RobotDescription` into a Pinocchio model.
 
     Frames ``link{i}`` sit at DH frame i; the frame ``ee`` is the last DH frame.
+
+    Parameters
+    ----------
+    desc : RobotDescription
+        The arm.
+
+    Returns
+    -------
+    pinocchio.Model
+        One revolute joint ``RZ`` per DH row, gravity from ``desc``.
+
     """
     model = pin.Model()
     model.name = 'robot_vib_ctrl_arm'
@@ -148,20 +199,78 @@ class Robot:
         self._alpha = np.ascontiguousarray(desc.alpha, dtype=float)
 
     def mass_matrix(self, q: FloatArray) -> FloatArray:
-        """Joint-space inertia M(q) of (1), shape (n, n) [kg m^2]."""
+        """
+        Return the joint-space inertia M(q) of (1).
+
+        Parameters
+        ----------
+        q : ndarray, shape (n,)
+            Joint positions [rad].
+
+        Returns
+        -------
+        ndarray, shape (n, n)
+            M(q), symmetric [kg m^2].
+
+        """
         M = pin.crba(self.model, self.data, q)
         return np.triu(M) + np.triu(M, 1).T
 
     def nonlinear_effects(self, q: FloatArray, qd: FloatArray) -> FloatArray:
-        """C(q, qd) qd + G(q) of (1), shape (n,) [N m]."""
+        """
+        Return C(q, qd) qd + G(q) of (1).
+
+        Parameters
+        ----------
+        q : ndarray, shape (n,)
+            Joint positions [rad].
+        qd : ndarray, shape (n,)
+            Joint velocities [rad/s].
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            Coriolis, centrifugal and gravity torque [N m].
+
+        """
         return pin.nonLinearEffects(self.model, self.data, q, qd).copy()
 
     def coriolis_matrix(self, q: FloatArray, qd: FloatArray) -> FloatArray:
-        """Coriolis matrix C(q, qd) of (1) (Pinocchio's, for which Mdot - 2C is skew), (n, n)."""
+        """
+        Return the Coriolis matrix C(q, qd) of (1) (Pinocchio's, for which Mdot - 2C is skew).
+
+        Parameters
+        ----------
+        q : ndarray, shape (n,)
+            Joint positions [rad].
+        qd : ndarray, shape (n,)
+            Joint velocities [rad/s].
+
+        Returns
+        -------
+        ndarray, shape (n, n)
+            C(q, qd) [N m s/rad].
+
+        """
         return pin.computeCoriolisMatrix(self.model, self.data, q, qd).copy()
 
     def gravity(self, q: FloatArray, g: FloatArray | None = None) -> FloatArray:
-        """G(q) of (1) for gravity vector ``g`` (default: the description's), shape (n,) [N m]."""
+        """
+        Return G(q) of (1) for the gravity vector ``g`` (default: the description's).
+
+        Parameters
+        ----------
+        q : ndarray, shape (n,)
+            Joint positions [rad].
+        g : ndarray, shape (3,), optional
+            Gravity in the base frame [m/s^2].
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            Gravity torque [N m].
+
+        """
         if g is None:
             return pin.computeGeneralizedGravity(self.model, self.data, q).copy()
         saved = self.model.gravity.linear.copy()
@@ -172,27 +281,84 @@ class Robot:
             self.model.gravity.linear = saved
 
     def potential_energy(self, q: FloatArray) -> float:
-        """Gravitational potential energy [J]."""
+        """
+        Return the gravitational potential energy.
+
+        Parameters
+        ----------
+        q : ndarray, shape (n,)
+            Joint positions [rad].
+
+        Returns
+        -------
+        float
+            Potential energy [J].
+
+        """
         return float(pin.computePotentialEnergy(self.model, self.data, q))
 
     def fk(self, q: FloatArray) -> FloatArray:
-        """End-effector position x(q) in the base frame, shape (3,) [m]."""
+        """
+        Return the end-effector position x(q) in the base frame.
+
+        Parameters
+        ----------
+        q : ndarray, shape (n,)
+            Joint positions [rad].
+
+        Returns
+        -------
+        ndarray, shape (3,)
+            x(q) [m].
+
+        """
         pin.forwardKinematics(self.model, self.data, q)
         return pin.updateFramePlacement(self.model, self.data, self.ee).translation.copy()
 
     def jacobian(self, q: FloatArray) -> FloatArray:
-        """Return the translational Jacobian J(q), xdot = J qd, shape (3, n) [m/rad]."""
+        """
+        Return the translational Jacobian J(q) of the end effector, ``xdot = J qd``.
+
+        Parameters
+        ----------
+        q : ndarray, shape (n,)
+            Joint positions [rad].
+
+        Returns
+        -------
+        ndarray, shape (3, n)
+            J(q) [m/rad].
+
+        """
         J = pin.computeFrameJacobian(self.model, self.data, q, self.ee,
                                      pin.LOCAL_WORLD_ALIGNED)
         return J[:3].copy()
 
     def com_jacobian(self, q: FloatArray) -> FloatArray:
-        """Jacobian of the whole-arm centre of mass, shape (3, n) [m/rad]."""
+        """
+        Return the Jacobian of the whole-arm centre of mass.
+
+        Parameters
+        ----------
+        q : ndarray, shape (n,)
+            Joint positions [rad].
+
+        Returns
+        -------
+        ndarray, shape (3, n)
+            J_com(q) [m/rad].
+
+        """
         return pin.jacobianCenterOfMass(self.model, self.data, q).copy()
 
     def joint_axes(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
         """
-        Joint axes and DH frame orientations in the base frame (:func:`kernels.dh_axes`).
+        Return the joint axes and DH frame orientations in the base frame (:func:`dh_axes`).
+
+        Parameters
+        ----------
+        q : ndarray, shape (n,)
+            Joint positions [rad].
 
         Returns
         -------
@@ -211,6 +377,19 @@ def to_urdf(desc: RobotDescription, name: str = 'robot_vib_ctrl_arm') -> str:
 
     Each URDF link frame is DH frame i-1 rotated by q_i, the Pinocchio joint frame; its
     ``<inertial>`` is the link's, moved there.  Visuals are simple cylinders along the links.
+
+    Parameters
+    ----------
+    desc : RobotDescription
+        The arm.
+    name : str, optional
+        Robot name.
+
+    Returns
+    -------
+    str
+        URDF document (lengths [m], masses [kg], inertias [kg m^2]).
+
     """
     def xyz_rpy(T: pin.SE3) -> str:
         rpy = pin.rpy.matrixToRpy(T.rotation)

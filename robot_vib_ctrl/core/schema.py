@@ -117,7 +117,7 @@ SIM_ROBOT = {
     'inner_loop.K_d': _v(10.0, 'velocity gain K_d of (30): scalar, n diagonal or n x n values',
                          'N m s/rad'),
     'inner_loop.K_i': _v(10.0, 'integral gain K_i of (30) (pid_gravity: of the position error '
-                         'integral)', 'N m/rad', by_type={'pid_gravity': 5.0}),
+                         'integral, in N m/(rad s))', 'N m/rad', by_type={'pid_gravity': 5.0}),
     'inner_loop.K_p': _v(20.0, 'pid_gravity: position gain', 'N m/rad'),
     'inner_loop.gravity_scale': _f(1.0, "pid_gravity: scale of the manufacturer's gravity "
                                    'model (1: exact)'),

@@ -59,7 +59,22 @@ class EffortSensor:
         self._t = 0.0
 
     def __call__(self, t: float, tau: FloatArray) -> FloatArray:
-        """Return the effort reported at time ``t`` [s] for the motor torque ``tau`` [N m]."""
+        """
+        Return the effort reported at time ``t`` for the motor torque ``tau``.
+
+        Parameters
+        ----------
+        t : float
+            Measurement time [s].
+        tau : ndarray, shape (n,)
+            Motor torque [N m].
+
+        Returns
+        -------
+        ndarray, shape (n,) or (0,)
+            Reported effort [N m] (empty with ``type`` none).
+
+        """
         if self.n == 0:
             return np.zeros(0)
         if self._filtered is None or self.cutoff == 0:

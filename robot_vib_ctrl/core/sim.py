@@ -35,7 +35,29 @@ class ControlPeriodError(ValueError):
 
 @dataclass
 class Measurement:
-    """What the robot's public interface exposes at one instant, plus opt-in ground truth."""
+    """
+    What the robot's public interface exposes at one instant, plus opt-in ground truth.
+
+    Attributes
+    ----------
+    t : float
+        Time [s].
+    q : ndarray, shape (n,)
+        Joint positions [rad].
+    qd : ndarray, shape (n,)
+        Joint velocities [rad/s].
+    effort : ndarray, shape (n,) or (0,)
+        Effort sensor reading [N m] (empty with ``effort_sensor.type`` none).
+    x : ndarray, shape (3,)
+        Tracker reading of the end-effector position (may be noisy) [m].
+    x_true : ndarray, shape (3,)
+        Ground truth of ``x`` [m].
+    xi : ndarray, shape (3,)
+        Ground truth: base acceleration (33) [m/s^2].
+    tau : ndarray, shape (n,)
+        Ground truth: the hidden loop's motor torque (0 while braked) [N m].
+
+    """
 
     t: float
     q: FloatArray
@@ -100,7 +122,15 @@ class SimRobot:
         return self.brakes.engaged
 
     def measure(self) -> Measurement:
-        """Sensors at the current time (noise drawn from the robot's own streams)."""
+        """
+        Read the sensors at the current time (noise drawn from the robot's own streams).
+
+        Returns
+        -------
+        Measurement
+            Readings and ground truth at :attr:`t`.
+
+        """
         q, qd, s = (v.copy() for v in self.plant.split(self.y))
         x_true = self.robot.fk(q)
         x = x_true
@@ -111,7 +141,19 @@ class SimRobot:
                            self.vibration.xi(self.t), tau)
 
     def set_state(self, t: float, y: FloatArray, qd_c: FloatArray) -> None:
-        """Take the plant state from an outside integrator (the continuous reference mode)."""
+        """
+        Take the plant state from an outside integrator (the continuous reference mode).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        y : ndarray, shape (2n + n_s,)
+            Plant state ``[q, qd, s]`` (:class:`Plant`).
+        qd_c : ndarray, shape (n,)
+            Command held by the hidden loop [rad/s].
+
+        """
         self.t, self.y, self.u = t, y, qd_c
 
     def engage_brakes(self) -> None:
@@ -135,7 +177,20 @@ class SimRobot:
         self.brakes.release()
 
     def n_substeps(self, period: float) -> int:
-        """Physics steps in one period; the period must be a multiple of physics_dt."""
+        """
+        Return the number of physics steps in one period, a multiple of physics_dt.
+
+        Parameters
+        ----------
+        period : float
+            Control period [s].
+
+        Returns
+        -------
+        int
+            ``period / physics_dt`` (>= 1); ControlPeriodError if not a whole number.
+
+        """
         if period in self._substeps:
             return self._substeps[period]
         k = period / self.physics_dt
@@ -146,7 +201,17 @@ class SimRobot:
         return self._substeps[period]
 
     def advance(self, qd_c: FloatArray, period: float) -> None:
-        """Hold ``qd_c`` for ``period`` seconds (zero-order hold), as the real robot does."""
+        """
+        Hold ``qd_c`` for ``period`` seconds (zero-order hold), as the real robot does.
+
+        Parameters
+        ----------
+        qd_c : ndarray, shape (n,)
+            Joint velocity command [rad/s].
+        period : float
+            Hold time [s], a multiple of ``physics_dt``.
+
+        """
         self.u = np.asarray(qd_c, dtype=float)
         k = self.n_substeps(period)
         h = self.physics_dt

@@ -48,6 +48,17 @@ class VibrationParams:
 
         Defaults and ranges are :mod:`robot_vib_ctrl.core.schema`'s; ValueError names a bad
         parameter.
+
+        Parameters
+        ----------
+        p : mapping
+            ``b`` (3 values) [s], ``power`` (3 values) [(m/s^2)^2 s], ``t_c`` [s] and
+            ``enabled``.
+
+        Returns
+        -------
+        VibrationParams
+
         """
         S = Section('sim_robot', 'vibration.')
         S.check(p)
@@ -57,12 +68,23 @@ class VibrationParams:
 
 def stationary_mean_square(params: VibrationParams) -> FloatArray:
     """
-    Analytic stationary E[xi_i^2] of (33) driven by held noise, averaged over a hold period.
+    Return the analytic stationary E[xi_i^2] of (33) driven by held noise, over a hold period.
 
     With ``a = exp(-t_c/b)`` and ``s2 = A/t_c``, the value at sample instants is
     ``s2 (1-a)/(1+a)``; inside a hold ``xi(tau) = w + (xi_k - w) e^{-tau/b}``, whose mean square
     is averaged over ``tau`` in [0, t_c).  Tends to the white-noise value ``A / (2 b)`` as
     ``t_c -> 0``.  (The paper's 0.7143 is ``A/(pi b) atan(pi b / (50 t_c))``: see docs/model.md.)
+
+    Parameters
+    ----------
+    params : VibrationParams
+        ``b`` [s], ``power`` [(m/s^2)^2 s] and ``t_c`` [s].
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        Mean square of each xi_i [(m/s^2)^2].
+
     """
     b, tc = params.b, params.t_c
     s2 = params.power / tc
@@ -75,7 +97,20 @@ def stationary_mean_square(params: VibrationParams) -> FloatArray:
 
 
 def paper_mean_square(params: VibrationParams) -> FloatArray:
-    """Return the paper's stated E[xi_i^2] = A/(pi b) atan(pi b / (50 t_c)) (Sec. V)."""
+    """
+    Return the paper's stated E[xi_i^2] = A/(pi b) atan(pi b / (50 t_c)) (Sec. V).
+
+    Parameters
+    ----------
+    params : VibrationParams
+        ``b`` [s], ``power`` [(m/s^2)^2 s] and ``t_c`` [s].
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        Mean square of each xi_i [(m/s^2)^2].
+
+    """
     return params.power / (np.pi * params.b) * np.arctan(np.pi * params.b / (50 * params.t_c))
 
 
@@ -105,7 +140,20 @@ class BaseVibration:
         return self._sigma * self.rng.standard_normal(3)
 
     def xi(self, t: float) -> FloatArray:
-        """Return the base acceleration at time t, shape (3,) [m/s^2]."""
+        """
+        Return the base acceleration of (33) at time ``t``.
+
+        Parameters
+        ----------
+        t : float
+            Time [s], not below that of the previous query.
+
+        Returns
+        -------
+        ndarray, shape (3,)
+            xi [m/s^2] (zeros if not ``enabled``).
+
+        """
         if not self.params.enabled:
             return np.zeros(3)
         tc = self.params.t_c

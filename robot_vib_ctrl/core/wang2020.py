@@ -69,20 +69,69 @@ PARAMS_PER_BODY = 10
 
 def reference_velocity(J_pinv: FloatArray, xd_des: FloatArray, gamma: FloatArray,
                        x_tilde: FloatArray) -> FloatArray:
-    """[15] reconstructed eq. (B1): joint reference velocity ``J^+ (xd_des - gamma x~)``."""
+    """
+    Return the joint reference velocity of [15], reconstructed (B1): ``J^+ (xd_des - gamma x~)``.
+
+    Parameters
+    ----------
+    J_pinv : ndarray, shape (n, 3)
+        Pseudo-inverse ``J^+`` of the datasheet Jacobian [rad/m].
+    xd_des : ndarray, shape (3,)
+        Reference velocity [m/s].
+    gamma : ndarray, shape (3,)
+        Task-space gain (diagonal) [1/s].
+    x_tilde : ndarray, shape (3,)
+        Task-space error ``x - x_des`` [m].
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        ``qd_r`` [rad/s].
+
+    """
     return J_pinv @ (xd_des - gamma * x_tilde)
 
 
 def sliding_vector(qd: FloatArray, qd_ref: FloatArray) -> FloatArray:
-    """[15] reconstructed eq. (B2): ``s = qd - qd_r``."""
+    """
+    Return the sliding vector of [15], reconstructed (B2): ``s = qd - qd_r``.
+
+    Parameters
+    ----------
+    qd : ndarray, shape (n,)
+        Joint velocities [rad/s].
+    qd_ref : ndarray, shape (n,)
+        Reference velocity ``qd_r`` of (B1) [rad/s].
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        ``s`` [rad/s].
+
+    """
     return qd - qd_ref
 
 
 def pinv_rate(J: FloatArray, J_dot: FloatArray, damping: float = 0.0) -> FloatArray:
     """
-    Time derivative of ``J^+ = J^T A^-1``, ``A = J J^T + damping^2 I`` (used by (B3)).
+    Return the time derivative of ``J^+ = J^T A^-1``, ``A = J J^T + damping^2 I`` (for (B3)).
 
     ``d/dt J^+ = J_dot^T A^-1 - J^T A^-1 (J_dot J^T + J J_dot^T) A^-1``.
+
+    Parameters
+    ----------
+    J : ndarray, shape (3, n)
+        Jacobian [m/rad].
+    J_dot : ndarray, shape (3, n)
+        Its time derivative [m/(rad s)].
+    damping : float, optional
+        Damping of ``J^+``, in the units of ``J`` [m/rad] (0: plain pseudo-inverse).
+
+    Returns
+    -------
+    ndarray, shape (n, 3)
+        ``d/dt J^+`` [rad/(m s)].
+
     """
     A_inv = np.linalg.inv(J @ J.T + damping ** 2 * np.eye(J.shape[0]))
     return J_dot.T @ A_inv - J.T @ A_inv @ (J_dot @ J.T + J @ J_dot.T) @ A_inv
@@ -92,12 +141,37 @@ def reference_acceleration(J: FloatArray, J_pinv: FloatArray, J_pinv_dot: FloatA
                            qd: FloatArray, xd_des: FloatArray, xdd_des: FloatArray,
                            gamma: FloatArray, x_tilde: FloatArray) -> FloatArray:
     """
-    [15] reconstructed eq. (B3): the reference acceleration, the exact derivative of (B1).
+    Return the reference acceleration of [15], reconstructed (B3): the derivative of (B1).
 
     ``qdd_r = d/dt(J^+) (xd_des - gamma x~) + J^+ (xdd_des - gamma (J qd - xd_des))``, with
     ``d x~/dt = J qd - xd_des``.
 
     Needs no joint acceleration (this is why the dynamic compensator is realisable).
+
+    Parameters
+    ----------
+    J : ndarray, shape (3, n)
+        Jacobian [m/rad].
+    J_pinv : ndarray, shape (n, 3)
+        ``J^+`` [rad/m].
+    J_pinv_dot : ndarray, shape (n, 3)
+        ``d/dt J^+`` (:func:`pinv_rate`) [rad/(m s)].
+    qd : ndarray, shape (n,)
+        Joint velocities [rad/s].
+    xd_des : ndarray, shape (3,)
+        Reference velocity [m/s].
+    xdd_des : ndarray, shape (3,)
+        Reference acceleration [m/s^2].
+    gamma : ndarray, shape (3,)
+        Task-space gain (diagonal) [1/s].
+    x_tilde : ndarray, shape (3,)
+        Task-space error ``x - x_des`` [m].
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        ``qdd_r`` [rad/s^2].
+
     """
     return (J_pinv_dot @ (xd_des - gamma * x_tilde)
             + J_pinv @ (xdd_des - gamma * (J @ qd - xd_des)))
@@ -106,7 +180,9 @@ def reference_acceleration(J: FloatArray, J_pinv: FloatArray, J_pinv_dot: FloatA
 def dynamic_regressor(model: pin.Model, data: pin.Data, q: FloatArray, qd: FloatArray,
                       qd_r: FloatArray, qdd_r: FloatArray, bias: bool) -> FloatArray:
     """
-    [15] reconstructed eq. (B4): ``Y_d(q, qd, qd_r, qdd_r) a = M qdd_r + C(q, qd) qd_r + g``.
+    Return the dynamic regressor of [15], reconstructed (B4).
+
+    ``Y_d(q, qd, qd_r, qdd_r) a = M qdd_r + C(q, qd) qd_r + g``.
 
     From Pinocchio's ``computeJointTorqueRegressor`` R (``R(q, v, a) pi = M a + c(q, v) + g``):
     ``M qdd_r + g = R(q, 0, qdd_r)`` and, with the Christoffel-symbol C (for which
@@ -114,6 +190,29 @@ def dynamic_regressor(model: pin.Model, data: pin.Data, q: FloatArray, qd: Float
     gives ``C(q, qd) qd_r = (c(qd + qd_r) - c(qd - qd_r)) / 4``.  Columns: 10 inertial
     parameters per body (Pinocchio order), then, with ``bias``, n columns of I for a constant
     joint torque (the hidden integrator's unknown initial state, docs/model.md).
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+        Kinematic model (its inertias do not enter).
+    data : pinocchio.Data
+        Workspace of ``model`` (overwritten).
+    q : ndarray, shape (n,)
+        Joint positions [rad].
+    qd : ndarray, shape (n,)
+        Joint velocities [rad/s].
+    qd_r : ndarray, shape (n,)
+        Reference velocity (B1) [rad/s].
+    qdd_r : ndarray, shape (n,)
+        Reference acceleration (B3) [rad/s^2].
+    bias : bool
+        Append the n constant-torque columns.
+
+    Returns
+    -------
+    ndarray, shape (n, n_a)
+        ``Y_d``, ``n_a = 10 n`` (``11 n`` with ``bias``); ``Y_d a`` is a torque [N m].
+
     """
     n = q.shape[0]
     zero = np.zeros(n)
@@ -124,27 +223,99 @@ def dynamic_regressor(model: pin.Model, data: pin.Data, q: FloatArray, qd: Float
 
 
 def integral_error(q: FloatArray, q_c_hat: FloatArray) -> FloatArray:
-    """[15] reconstructed eq. (B5): ``e = q - q_c_hat``, the user's copy of ``q - q_c``."""
+    """
+    Return the integral error of [15], reconstructed (B5): ``e = q - q_c_hat``.
+
+    It is the user's copy of ``q - q_c``.
+
+    Parameters
+    ----------
+    q : ndarray, shape (n,)
+        Joint positions [rad].
+    q_c_hat : ndarray, shape (n,)
+        Integral of the sent commands [rad].
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        ``e`` [rad].
+
+    """
     return q - q_c_hat
 
 
 def velocity_command(qd_ref: FloatArray, w_hat_I: FloatArray, e: FloatArray,
                      Lam: FloatArray, Y: FloatArray, a_hat_d: FloatArray) -> FloatArray:
     """
-    [15] reconstructed eq. (B6), the "dynamic" joint velocity command.
+    Return the "dynamic" joint velocity command of [15], reconstructed (B6).
 
     ``qd_c = qd_r + W_hat_I e + Lambda Y_d a_hat_d`` (W_hat_I = diag(w_hat_I), Lambda diag).
+
+    Parameters
+    ----------
+    qd_ref : ndarray, shape (n,)
+        Reference velocity ``qd_r`` (B1) [rad/s].
+    w_hat_I : ndarray, shape (n,)
+        Estimate of the diagonal of ``K_P^-1 K_I`` [1/s].
+    e : ndarray, shape (n,)
+        Integral error (B5) [rad].
+    Lam : ndarray, shape (n,)
+        Diagonal of Lambda [rad/(N m s)].
+    Y : ndarray, shape (n, n_a)
+        Dynamic regressor ``Y_d`` (B4).
+    a_hat_d : ndarray, shape (n_a,)
+        Dynamic parameter estimate (B7).
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        ``qd_c`` [rad/s].
+
     """
     return qd_ref + w_hat_I * e + Lam * (Y @ a_hat_d)
 
 
 def a_hat_rate(Gamma_d: FloatArray, Y: FloatArray, s: FloatArray) -> FloatArray:
-    """[15] reconstructed eq. (B7): dynamic-parameter update ``-Gamma_d Y_d^T s``."""
+    """
+    Return the dynamic-parameter update of [15], reconstructed (B7): ``-Gamma_d Y_d^T s``.
+
+    Parameters
+    ----------
+    Gamma_d : ndarray, shape (n_a,)
+        Adaptation gain (diagonal).
+    Y : ndarray, shape (n, n_a)
+        Dynamic regressor ``Y_d`` (B4).
+    s : ndarray, shape (n,)
+        Sliding vector (B2) [rad/s].
+
+    Returns
+    -------
+    ndarray, shape (n_a,)
+        ``d a_hat_d / dt``.
+
+    """
     return -Gamma_d * (Y.T @ s)
 
 
 def w_hat_rate(Lambda_I: FloatArray, e: FloatArray, s: FloatArray) -> FloatArray:
-    """[15] reconstructed eq. (B8): integral-gain update ``-Lambda_I diag(e) s``."""
+    """
+    Return the integral-gain update of [15], reconstructed (B8): ``-Lambda_I diag(e) s``.
+
+    Parameters
+    ----------
+    Lambda_I : ndarray, shape (n,)
+        Adaptation gain (diagonal).
+    e : ndarray, shape (n,)
+        Integral error (B5) [rad].
+    s : ndarray, shape (n,)
+        Sliding vector (B2) [rad/s].
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        ``d w_hat_I / dt`` [1/s^2].
+
+    """
     return -Lambda_I * e * s
 
 
@@ -172,8 +343,22 @@ class WangParams:
         """
         Validate and build from the ``controller`` section.
 
-        ``n_a``: size of a_hat_d; defaults and ranges: :mod:`robot_vib_ctrl.core.schema`;
-        errors name the parameter.
+        Defaults and ranges: :mod:`robot_vib_ctrl.core.schema`; a ValueError names the
+        parameter.
+
+        Parameters
+        ----------
+        p : mapping
+            The ``controller`` section.
+        n : int
+            Number of joints.
+        n_a : int
+            Size of a_hat_d.
+
+        Returns
+        -------
+        WangParams
+
         """
         S = Section('controller')
         w_min, w_max = S.scalar(p, 'w_hat_I_min'), S.scalar(p, 'w_hat_I_max')
@@ -239,23 +424,65 @@ class WangObserverAdaptive:
 
     # -- state ------------------------------------------------------------------------------
     def initial_state(self) -> FloatArray:
-        """a_hat_d(0), w_hat_I(0); q_c_hat and xd_des_prev are set at the first step."""
+        """
+        Return the state at t = 0: a_hat_d(0), w_hat_I(0), zeros elsewhere.
+
+        q_c_hat and xd_des_prev are set at the first step.
+
+        Returns
+        -------
+        ndarray, shape (dim,)
+            ``c``, ``dim = n_a + 2 n + 4``.
+
+        """
         c = np.zeros(self.dim)
         c[self.slices['a_hat_d']] = self.P.a_hat_d0
         c[self.slices['w_hat_I']] = self.P.w_hat_I0
         return c
 
     def labels(self) -> list[tuple[str, int]]:
-        """(label, size) segments of the flat state, for the recorded adaptive_state topic."""
+        """Return the (label, size) segments of the flat state (the recorded adaptive_state)."""
         return [(k, v.stop - v.start) for k, v in self.slices.items()]
 
     def unpack(self, c: FloatArray) -> dict[str, FloatArray]:
-        """Return views of the segments of a flat state."""
+        """
+        Return views of the segments of a flat state.
+
+        Parameters
+        ----------
+        c : ndarray, shape (dim,)
+            Flat state.
+
+        Returns
+        -------
+        dict of str to ndarray
+            Views by label (:meth:`labels`).
+
+        """
         return {k: c[v] for k, v in self.slices.items()}
 
     # -- law --------------------------------------------------------------------------------
     def kinematics(self, q: FloatArray, qd: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """Datasheet Jacobian J(q) and its time derivative along qd, each (3, n)."""
+        """
+        Return the datasheet Jacobian J(q) and its time derivative along qd.
+
+        Columns of locked joints are zero.
+
+        Parameters
+        ----------
+        q : ndarray, shape (n,)
+            Joint positions [rad].
+        qd : ndarray, shape (n,)
+            Joint velocities [rad/s].
+
+        Returns
+        -------
+        J : ndarray, shape (3, n)
+            Translational Jacobian [m/rad].
+        J_dot : ndarray, shape (3, n)
+            Its time derivative [m/(rad s)].
+
+        """
         model, data = self._model, self._data
         pin.computeJointJacobiansTimeVariation(model, data, q, qd)
         pin.updateFramePlacements(model, data)
@@ -273,9 +500,33 @@ class WangObserverAdaptive:
         ``xdd_des`` defaults to 0.  ``feedthrough`` (the continuous mode's need) raises
         ValueError: this controller is sampled only.
 
-        Returns the command (locked joints zeroed, optional ``command_limit`` applied) and the
-        state rates: (B7), (B8), ``q_c_hat' = qd_c`` (the command actually sent), 0 for the
-        rest.
+        Parameters
+        ----------
+        q : ndarray, shape (n,)
+            Measured joint positions [rad].
+        qd : ndarray, shape (n,)
+            Measured joint velocities [rad/s].
+        x : ndarray, shape (3,)
+            Measured end-effector position [m].
+        x_des : ndarray, shape (3,)
+            Reference position [m].
+        xd_des : ndarray, shape (3,)
+            Reference velocity [m/s].
+        c : ndarray, shape (dim,)
+            Flat state.
+        feedthrough : bool, optional
+            Must be False.
+        xdd_des : ndarray, shape (3,), optional
+            Reference acceleration [m/s^2].
+
+        Returns
+        -------
+        Evaluation
+            The command ``qd_c`` [rad/s] (locked joints zeroed, optional ``command_limit``
+            applied), the state rates (``rate``: (B7), (B8), ``q_c_hat' = qd_c``, the command
+            actually sent, 0 for the rest), ``x_tilde`` [m], ``z = s`` (B2) and ``qd_r`` (B1)
+            [rad/s].
+
         """
         if feedthrough:
             raise ValueError(self.SAMPLED_ONLY)
@@ -309,17 +560,45 @@ class WangObserverAdaptive:
                     'samples and q_c_hat integrates the sent commands')
 
     def project(self, c: FloatArray) -> FloatArray:
-        """Keep w_hat_I in [w_hat_I_min, w_hat_I_max] (a_hat_d is not bounded, as in [15])."""
+        """
+        Keep w_hat_I in [w_hat_I_min, w_hat_I_max] (a_hat_d is not bounded, as in [15]).
+
+        Parameters
+        ----------
+        c : ndarray, shape (dim,)
+            Flat state, modified in place.
+
+        Returns
+        -------
+        ndarray, shape (dim,)
+            ``c``.
+
+        """
         sl = self.slices['w_hat_I']
         c[sl] = np.clip(c[sl], self.P.w_hat_I_min, self.P.w_hat_I_max)
         return c
 
     def step(self, dt: float, q, qd, x, x_des, xd_des, c) -> tuple[Evaluation, FloatArray]:
         """
-        Sampled-data step: evaluate the law, integrate (B7), (B8) and q_c_hat over dt (Euler).
+        Take a sampled step: evaluate the law, integrate (B7), (B8), q_c_hat over dt (Euler).
 
         At the first step q_c_hat = q (the user's integral starts at the current pose) and
         xdd_des = 0; afterwards ``xdd_des = (xd_des - xd_des_prev) / dt``.
+
+        Parameters
+        ----------
+        dt : float
+            Sample period [s].
+        q, qd, x, x_des, xd_des, c
+            As in :meth:`evaluate`.
+
+        Returns
+        -------
+        ev : Evaluation
+            The law at this sample (:meth:`evaluate`).
+        c_next : ndarray, shape (dim,)
+            Flat state at ``t + dt``, projected.
+
         """
         sl = self.slices
         c = np.array(c, dtype=float)

@@ -35,6 +35,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from .. import topics as T
+from ..core.closed_loop import run_settings
+from ..core.controllers import make_controller
+from ..core.reference import make_reference
 from ..stamps import ns_to_seconds
 from . import conversions as cv
 from .parameters import SectionParameters
@@ -46,13 +49,12 @@ from .runtime import (
     POLL_PERIOD,
     REALTIME_SUB_QOS,
     run,
+    WARN_PERIOD,
 )
 
 #: lockstep: incomplete ticks kept at most (only one is ever in flight)
 MAX_PENDING = 100
 _INPUTS = ('js', 'x', 'x_des', 'xd_des')
-#: throttle of the warnings/errors about bad inputs [s]
-WARN_PERIOD = 1.0
 #: on exit, wait this long for the robot to acknowledge the zero command [s]
 EXIT_ACK_TIMEOUT = 1.0
 
@@ -62,9 +64,6 @@ class ControllerNode(PackageNode):
 
     def __init__(self, **kwargs):
         super().__init__('controller', **kwargs)
-        from ..core.closed_loop import run_settings
-        from ..core.controllers import make_controller
-        from ..core.reference import make_reference
         scenario = self.declare_scenario()
         self.mode = self.declare_mode()
         self.reference = self.declare_own('reference')
@@ -120,7 +119,6 @@ class ControllerNode(PackageNode):
         The change makes a new controller from the changed section, with the same estimate
         vector (raises ValueError to refuse the change).
         """
-        from ..core.controllers import make_controller
         ctrl = make_controller(section)
         if ctrl.labels() != self._ctrl.labels() or tuple(ctrl.joints) != self.joints:
             raise ValueError('this change alters the structure of the controller: restart it')

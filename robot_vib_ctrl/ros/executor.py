@@ -3,10 +3,9 @@ A lean single-threaded executor for one node whose callbacks are plain functions
 
 Why: rclpy's ``SingleThreadedExecutor`` (Jazzy) rebuilds its wait set on every wake-up, wraps
 each callback in a ``Task`` coroutine and triggers its own guard condition twice per
-callback, which wakes the next wait at once for an empty round.  On this project's 2-core
-machine that made it 20-30 % of each node's CPU per tick (bench/bench_ros.py with
-``--executor rclpy``: lockstep 1 kHz 0.61x real time vs 0.74-0.81x, realtime 500 Hz fresh
-commands 0.87-0.96 vs 0.97-0.995; docs/interfaces.md, Speed).
+callback, which wakes the next wait at once for an empty round: a large share of each
+node's CPU per tick at 1 kHz (measured by bench/bench_ros.py ``--executor rclpy``; the figures
+are in docs/interfaces.md, Speed).
 
 This executor keeps one ``rcl`` wait set per set of entities (rebuilt only when the node
 creates or destroys one), waits on it, and calls the ready callbacks directly, in the order

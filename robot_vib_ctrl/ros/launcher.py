@@ -110,6 +110,8 @@ def write_params(path: Path, scenario: str, overrides: list[str], duration: floa
     controller's estimates) defaults to whether the scenario's controller has any.
     """
     if adaptive_state is None:
+        # imported here: the command line imports this module for its arguments, and the
+        # controllers load numba
         from ..core.controllers import controller_class
         from ..core.scenario import load_scenario
         adaptive_state = controller_class(

@@ -32,6 +32,8 @@ from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float64MultiArray
 
 from .. import topics as T
+from ..core.scenario import load_scenario, run_metadata
+from ..recording import RunWriter
 from ..stamps import NS_PER_S, seconds_to_ns
 from . import conversions as cv
 from .runtime import NodeError, PackageNode, POLL_PERIOD, run, STATUS_SUB_QOS
@@ -96,7 +98,6 @@ class RecorderNode(PackageNode):
 
     def __init__(self, **kwargs):
         super().__init__('recorder', **kwargs)
-        from ..recording import RunWriter
         output = self.declare_own('output')
         topics = self.declare_own('topics', DEFAULT_TOPICS)
         self.lockstep = self.declare_own('lockstep')
@@ -257,7 +258,6 @@ class RecorderNode(PackageNode):
         overrides = self.declare_own('overrides')
         if not name:
             return {}
-        from ..core.scenario import load_scenario, run_metadata
         try:
             return {T.RUN_METADATA: run_metadata(load_scenario(name, list(overrides)), None)}
         except (ValueError, FileNotFoundError) as exc:

@@ -27,6 +27,8 @@ from geometry_msgs.msg import PointStamped, Vector3Stamped
 from rosgraph_msgs.msg import Clock
 
 from .. import topics as T
+from ..core.closed_loop import run_settings
+from ..core.reference import make_retargetable
 from ..stamps import ns_to_seconds, seconds_to_ns
 from . import conversions as cv
 from .parameters import SectionParameters
@@ -37,11 +39,10 @@ from .runtime import (
     REALTIME_SUB_QOS,
     run,
     STATE_PUB_QOS,
+    WARN_PERIOD,
 )
 
 CLICKED_POINT = '/clicked_point'
-#: throttle of the warnings about refused goals [s]
-WARN_PERIOD = 1.0
 
 
 class ReferenceNode(PackageNode):
@@ -49,8 +50,6 @@ class ReferenceNode(PackageNode):
 
     def __init__(self, **kwargs):
         super().__init__('reference', **kwargs)
-        from ..core.closed_loop import run_settings
-        from ..core.reference import make_retargetable
         scenario = self.declare_scenario()
         self.mode = self.declare_mode()
         section = SectionParameters(self, scenario.get('reference', {}), 'reference').section

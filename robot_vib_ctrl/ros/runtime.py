@@ -32,6 +32,8 @@ SPIN_TIMEOUT = 0.2
 GC_THRESHOLD = 50_000
 #: period of the discovery polls (start gates) [s]
 POLL_PERIOD = 0.01
+#: at most one warning per this many seconds about a kind of bad input (with counts) [s]
+WARN_PERIOD = 1.0
 
 #: history depth of every lockstep topic: in lockstep at most one tick is in flight, the
 #: depth only lets passive observers (the recorder) fall up to this many ticks behind

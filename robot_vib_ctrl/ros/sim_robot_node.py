@@ -53,6 +53,7 @@ from .runtime import (
     POLL_PERIOD,
     run,
     STATE_PUB_QOS,
+    WARN_PERIOD,
 )
 
 #: at the end of a run, wait at most this long for subscribers to acknowledge the last ticks [s]
@@ -69,8 +70,6 @@ MODE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 REALTIME_COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20,
                                   reliability=ReliabilityPolicy.RELIABLE,
                                   durability=DurabilityPolicy.VOLATILE)
-#: rejected commands: one warning per this many seconds at most (with the counts)
-WARN_PERIOD = 1.0
 #: realtime: ticks per /sim_robot/tick_stats message (one publish per tick would cost a
 #: noticeable share of a 2 ms period: docs/interfaces.md, Speed)
 TICK_STATS_BATCH = 100
