@@ -40,7 +40,7 @@ def role(name: str, k: int, rounds: int, out: str) -> int:
     from std_msgs.msg import Float64MultiArray
 
     from robot_vib_ctrl.ros.executor import LeanExecutor
-    from robot_vib_ctrl.ros.runtime import COMMAND_QOS, STATE_PUB_QOS
+    from robot_vib_ctrl.ros.runtime import COMMAND_PUB_QOS, STATE_PUB_QOS
     rclpy.init()
     node = rclpy.create_node(f'bench_{name}')
     done = threading.Event()
@@ -66,7 +66,7 @@ def role(name: str, k: int, rounds: int, out: str) -> int:
                 return
             send()
         reply_sub = node.create_subscription(Float64MultiArray, '/bench_reply', on_reply,
-                                             COMMAND_QOS)
+                                             COMMAND_PUB_QOS)
         gate = {'sent': False}
 
         def start():
@@ -76,7 +76,7 @@ def role(name: str, k: int, rounds: int, out: str) -> int:
                 send()
         node.create_timer(0.01, start)
     else:
-        reply = node.create_publisher(Float64MultiArray, '/bench_reply', COMMAND_QOS)
+        reply = node.create_publisher(Float64MultiArray, '/bench_reply', COMMAND_PUB_QOS)
         out_msg = Float64MultiArray(data=[0.0] * 5)
 
         def on_state(_):

@@ -42,7 +42,7 @@ from ..stamps import ns_to_seconds
 from . import conversions as cv
 from .parameters import SectionParameters
 from .runtime import (
-    COMMAND_QOS,
+    COMMAND_PUB_QOS,
     LOCKSTEP_SUB_QOS,
     NodeError,
     PackageNode,
@@ -87,9 +87,9 @@ class ControllerNode(PackageNode):
         self._c = self._ctrl.initial_state()
         self._zero = np.zeros(len(self.joints))
 
-        self._pub_cmd = self.create_publisher(Float64MultiArray, T.COMMANDS, COMMAND_QOS)
+        self._pub_cmd = self.create_publisher(Float64MultiArray, T.COMMANDS, COMMAND_PUB_QOS)
         self._pub_state = (self.create_publisher(Float64MultiArray, T.ADAPTIVE_STATE,
-                                                 COMMAND_QOS) if self._labels else None)
+                                                 COMMAND_PUB_QOS) if self._labels else None)
         qos = LOCKSTEP_SUB_QOS if self.mode == 'lockstep' else REALTIME_SUB_QOS
         self.create_subscription(JointState, T.JOINT_STATES, self._on_js, qos)
         self.create_subscription(PointStamped, T.EE_POSITION, self._on_ee, qos)

@@ -50,14 +50,15 @@ _STAMP = {1: struct.Struct('<iI'), 0: struct.Struct('>iI')}    # by CDR endianne
 #: a stamp within this of stop_after counts as the last tick [ns]
 STAMP_TOLERANCE_NS = 1000
 RECORDER_METADATA = 'robot_vib_ctrl.recorder'
-#: the recorder's readers: reliable, volatile (matches every writer of the run), and a deep
+#: the recorder's readers: reliable, transient local (the run's writers are: a reader that a
+#: writer matches only after the first ticks still gets them from its history), and a deep
 #: reader history: DDS acknowledges a sample once it is in this history, so the writers (depth
 #: 1000) may drop it; a recorder whose Python side falls behind (a busy machine, loop nodes
 #: at SCHED_FIFO) then buffers up to this many messages per topic instead of losing them
 RECORDER_DEPTH = 200_000
 RECORDER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=RECORDER_DEPTH,
                           reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.VOLATILE)
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def message_class(msgtype: str):

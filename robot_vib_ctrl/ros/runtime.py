@@ -47,10 +47,16 @@ STATE_PUB_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=DEPTH,
                            durability=DurabilityPolicy.TRANSIENT_LOCAL)
 #: lockstep readers of the tick topics (need transient-local publishers: this package's nodes)
 LOCKSTEP_SUB_QOS = STATE_PUB_QOS
-#: commands and adaptive state: reliable, volatile (what ros2_control controllers offer/accept)
-COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=DEPTH,
-                         reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.VOLATILE)
+#: writers of the unstamped tick topics (commands, adaptive state, tick statistics): as the
+#: tick topics, transient local, so the recorder's reader matched by the writer only after the
+#: first ticks still gets them (a discovery race seen on a loaded machine); volatile readers,
+#: such as a ros2_control command reader, match it too
+COMMAND_PUB_QOS = STATE_PUB_QOS
+#: the robot's command reader: reliable, volatile (what ros2_control controllers accept), so any
+#: reliable writer matches it
+COMMAND_SUB_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=DEPTH,
+                             reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.VOLATILE)
 #: readers of a latched status (the robot mode): transient local, so what was published before
 #: they matched still arrives, and deep enough to keep every change
 STATUS_SUB_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,

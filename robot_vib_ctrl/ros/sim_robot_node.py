@@ -47,7 +47,8 @@ from ..stamps import seconds_to_ns
 from . import conversions as cv
 from .parameters import private_overrides
 from .runtime import (
-    COMMAND_QOS,
+    COMMAND_PUB_QOS,
+    COMMAND_SUB_QOS,
     NodeError,
     PackageNode,
     POLL_PERIOD,
@@ -131,11 +132,11 @@ class SimRobotNode(PackageNode):
                                                     STATE_PUB_QOS)
         self._pub_mode = self.create_publisher(String, ROBOT_MODE, MODE_QOS)
         self._pub_tick_stats = (self.create_publisher(Float64MultiArray, T.TICK_STATS,
-                                                      COMMAND_QOS)
+                                                      COMMAND_PUB_QOS)
                                 if self.mode == 'realtime' else None)
         self._sub_cmd = self.create_subscription(
             Float64MultiArray, T.COMMANDS, self._on_command,
-            COMMAND_QOS if self.mode == 'lockstep' else REALTIME_COMMAND_QOS)
+            COMMAND_SUB_QOS if self.mode == 'lockstep' else REALTIME_COMMAND_QOS)
         self.create_service(Trigger, RESET, self._on_reset)
         # preconstructed messages (publish serialises synchronously: reuse is safe)
         self._clock_msg = Clock()

@@ -27,7 +27,7 @@ from robot_vib_ctrl import topics as T
 from robot_vib_ctrl.core.reference import make_reference
 from robot_vib_ctrl.ros import conversions as cv
 from robot_vib_ctrl.ros.recorder_node import RECORDER_QOS
-from robot_vib_ctrl.ros.runtime import COMMAND_QOS, REALTIME_SUB_QOS, STATUS_SUB_QOS
+from robot_vib_ctrl.ros.runtime import COMMAND_PUB_QOS, REALTIME_SUB_QOS, STATUS_SUB_QOS
 from robot_vib_ctrl.ros.sim_robot_node import RESET, ROBOT_MODE
 
 #: the sim's watchdog in these tests [s]: above the ~50 ms stalls a process sees now and then
@@ -75,7 +75,7 @@ class Watch:
             self.command_sub = n.create_subscription(
                 Float64MultiArray, T.COMMANDS,
                 lambda m: self.commands.append((time.monotonic(), cv.float64_array_data(m))),
-                COMMAND_QOS)
+                COMMAND_PUB_QOS)
 
     def _on_js(self, msg):
         t = cv.stamp_ns(msg.header.stamp) * 1e-9
@@ -170,7 +170,7 @@ def test_killed_controller_robot_stops_faults_and_recovers_after_reset(node_proc
 
 def test_bad_commands_are_rejected_counted_and_never_integrated(node_process, probe, tmp_path):
     w = Watch(probe)
-    pub = probe.node.create_publisher(Float64MultiArray, T.COMMANDS, COMMAND_QOS)
+    pub = probe.node.create_publisher(Float64MultiArray, T.COMMANDS, COMMAND_PUB_QOS)
     sim = node_process('sim_robot', *RT_SIM, '-p', f'stats_file:={tmp_path / "sim.json"}')
     probe.wait_for(lambda: pub.get_subscription_count() >= 1 and len(w.js) > 10, 30,
                    'the robot', [sim])
@@ -399,7 +399,7 @@ def test_strict_policy_rejects_a_command_beyond_the_limits_and_faults(node_proce
                                                                       tmp_path):
     """Franka-like ``limits.policy: strict``: no shaping; a violation stops the robot."""
     w = Watch(probe)
-    pub = probe.node.create_publisher(Float64MultiArray, T.COMMANDS, COMMAND_QOS)
+    pub = probe.node.create_publisher(Float64MultiArray, T.COMMANDS, COMMAND_PUB_QOS)
     strict = ['-p', 'mode:=realtime', '-p', f'watchdog_timeout:={WATCHDOG}',
               '-p', 'wait_for_clock_subscriber:=false', '-p',
               'overrides:=[run.control_rate=500,sim_robot.limits.policy=strict]']

@@ -23,7 +23,7 @@ from robot_vib_ctrl.core.reference import make_reference
 from robot_vib_ctrl.core.scenario import load_scenario
 from robot_vib_ctrl.recording import read_run
 from robot_vib_ctrl.ros import conversions as cv
-from robot_vib_ctrl.ros.runtime import COMMAND_QOS, LOCKSTEP_SUB_QOS, STATUS_SUB_QOS
+from robot_vib_ctrl.ros.runtime import COMMAND_PUB_QOS, LOCKSTEP_SUB_QOS, STATUS_SUB_QOS
 
 
 def test_lockstep_with_acting_shape_limits_equals_offline(launch_run, tmp_path):
@@ -101,7 +101,7 @@ def test_lockstep_stop_brakes_reset_and_tracking_again_equal_offline(node_proces
         (cv.stamp_ns(m.header.stamp), cv.from_array(m.position), cv.from_array(m.velocity))),
         LOCKSTEP_SUB_QOS)
     n.create_subscription(String, T.ROBOT_MODE, lambda m: modes.append(m.data), STATUS_SUB_QOS)
-    pub = n.create_publisher(Float64MultiArray, T.COMMANDS, COMMAND_QOS)
+    pub = n.create_publisher(Float64MultiArray, T.COMMANDS, COMMAND_PUB_QOS)
     client = n.create_client(Trigger, T.RESET)
     robot_side = [o for o in overrides if not o.startswith('controller.')]   # its sections
     sim = node_process('sim_robot', '-p', f'overrides:={robot_side}'.replace("'", ''),

@@ -312,6 +312,55 @@ def test_recorder_counts_joint_states_lost_before_it(context, tmp_path):
     assert meta['lost_ticks'] == '4' and meta['ticks'] == '6'
 
 
+def test_recorder_gets_what_was_written_before_its_readers_matched(context, tmp_path):
+    """A writer that matches the recorder's reader late (a discovery race) loses nothing."""
+    import time
+
+    from geometry_msgs.msg import PointStamped
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+
+    from robot_vib_ctrl import topics as T
+    from robot_vib_ctrl.recording import read_run
+    from robot_vib_ctrl.ros.recorder_node import RecorderNode
+    from robot_vib_ctrl.ros.runtime import COMMAND_PUB_QOS, STATE_PUB_QOS
+    ms = 1_000_000
+    early = Node('early', context=context)
+    pub_x = early.create_publisher(PointStamped, T.X_DES, STATE_PUB_QOS)
+    pub_u = early.create_publisher(Float64MultiArray, T.COMMANDS, COMMAND_PUB_QOS)
+    pub_js = early.create_publisher(JointState, T.JOINT_STATES, STATE_PUB_QOS)
+    for k in range(5):                          # written before the recorder's readers exist
+        pub_x.publish(cv.point_msg(k * ms, np.full(3, k), T.BASE_FRAME))
+        pub_u.publish(cv.float64_array_msg(np.full(1, float(k))))
+    rec = RecorderNode(context=context, parameter_overrides=[
+        Parameter('output', value=str(tmp_path / 'run')),
+        Parameter('topics', value=[T.JOINT_STATES, T.X_DES, T.COMMANDS])])
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(early)
+    ex.add_node(rec)
+    try:
+        deadline = time.monotonic() + 20
+        while T.JOINT_STATES not in rec._subs and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.05)
+        for k in range(5):
+            pub_js.publish(cv.joint_state_msg(k * ms, ['a'], np.zeros(1), np.zeros(1),
+                                              np.zeros(1)))
+        while min(rec._count[t] for t in (T.JOINT_STATES, T.X_DES, T.COMMANDS)) < 5 and \
+                time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.05)
+    finally:
+        ex.shutdown()
+        rec.destroy_node()
+        early.destroy_node()
+    run = read_run(tmp_path / 'run')
+    np.testing.assert_array_equal(run.get(T.X_DES).stamp, np.arange(5) * 1e-3)
+    u = run.get(T.COMMANDS)
+    np.testing.assert_array_equal(u['data'][:, 0], np.arange(5.0))
+    np.testing.assert_array_equal(u.t_ns, np.arange(5) * ms)    # at the i-th joint state
+
+
 def test_reference_follows_a_clock_that_goes_back(context):
     from types import SimpleNamespace
 

@@ -21,7 +21,7 @@ from std_srvs.srv import Trigger
 from robot_vib_ctrl import topics as T
 from robot_vib_ctrl.ros import conversions as cv
 from robot_vib_ctrl.ros.recorder_node import RECORDER_QOS
-from robot_vib_ctrl.ros.runtime import COMMAND_QOS, STATUS_SUB_QOS
+from robot_vib_ctrl.ros.runtime import COMMAND_PUB_QOS, STATUS_SUB_QOS
 
 VELOCITY_LIMIT = 3.14
 #: the drift a held joint may show over the hold [rad]
@@ -50,7 +50,7 @@ def test_a_moved_arm_is_held_where_it_stopped_and_released_without_a_jump(
         (cv.stamp_ns(m.header.stamp) * 1e-9, cv.from_array(m.position),
          cv.from_array(m.velocity))), RECORDER_QOS)          # deep: a slow probe loses nothing
     n.create_subscription(String, T.ROBOT_MODE, lambda m: modes.append(m.data), STATUS_SUB_QOS)
-    pub = n.create_publisher(Float64MultiArray, T.COMMANDS, COMMAND_QOS)
+    pub = n.create_publisher(Float64MultiArray, T.COMMANDS, COMMAND_PUB_QOS)
     client = n.create_client(Trigger, T.RESET)
     sim = node_process('sim_robot', *RT, '-p', 'min_subscribers:=0',
                        '-p', f'stats_file:={tmp_path / "sim.json"}')
