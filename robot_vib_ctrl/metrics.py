@@ -17,20 +17,106 @@ STEADY_S = 10.0       # "the last 10 s"
 SKIP_S = 0.01         # command peaks "after the first 10 ms"
 
 
-def max_abs(t: FloatArray, v: FloatArray, t_min: float = -np.inf,
-            t_max: float = np.inf) -> FloatArray:
-    """Per-column max |v| over samples with t_min <= t <= t_max (NaN if none), shape (k,)."""
-    sel = (t >= t_min) & (t <= t_max)
-    if not np.any(sel):
-        return np.full(v.shape[1], np.nan)
-    return np.abs(v[sel]).max(axis=0)
+class TrackingFold:
+    """
+    The metrics of :func:`tracking_metrics`, folded over samples as they come, for R runs.
+
+    One implementation for a run in memory (all its samples in one :meth:`add`) and for the
+    batched rollouts (one :meth:`add` per recorded tick, R runs side by side, nothing stored).
+    Besides the Sec. V.1 metrics it keeps ``max_cmd_step`` (max |qd_c(k) - qd_c(k-1)| over the
+    samples) and the last sample.
+
+    Parameters
+    ----------
+    t_end : float
+        Time of the last sample [s] (the steady window is the last 10 s before it).
+    rows : int
+        Number of runs R.
+    n : int
+        Number of joints.
+
+    """
+
+    def __init__(self, t_end: float, rows: int, n: int):
+        self.t_end, self.rows = float(t_end), rows
+        self.steady_from = self.t_end - STEADY_S
+        self.long_enough = self.t_end >= STEADY_S
+        neg = lambda *s: np.full(s, -np.inf)  # noqa: E731
+        self.err_tr, self.err_st = neg(rows, 3), neg(rows, 3)
+        self.cmd, self.cmd10, self.cmd_step = neg(rows, n), neg(rows, n), neg(rows, n)
+        self.sq_area = np.zeros(rows)             # trapezoid sum of |x~|^2 over the window
+        self.sq_first: FloatArray | None = None   # |x~|^2 of the window's first sample
+        self.t_first = self.t_last = None         # window's first sample, last sample [s]
+        self.samples = 0
+        self._prev_sq: FloatArray | None = None
+        self._prev_t = None
+        self._prev_cmd: FloatArray | None = None
+
+    def add(self, t: FloatArray, x_tilde: FloatArray, qd_c: FloatArray) -> None:
+        """
+        Fold in K more samples of the R runs, in time order.
+
+        Parameters
+        ----------
+        t : ndarray, shape (K,)
+            Sample times [s], after those already added.
+        x_tilde : ndarray, shape (K, R, 3)
+            Task-space errors [m].
+        qd_c : ndarray, shape (K, R, n)
+            Commands held at those times [rad/s].
+
+        """
+        t = np.asarray(t, dtype=float)
+        if not len(t):
+            return
+        self.samples += len(t)
+        self.t_last = float(t[-1])
+        err, cmd = np.abs(x_tilde), np.abs(qd_c)
+        _fold_max(self.err_tr, err, t <= TRANSIENT_S)
+        _fold_max(self.cmd, cmd, np.ones(len(t), bool))
+        _fold_max(self.cmd10, cmd, t >= SKIP_S)
+        steps = qd_c if self._prev_cmd is None else np.concatenate([self._prev_cmd[None], qd_c])
+        if len(steps) > 1:
+            np.maximum(self.cmd_step, np.abs(np.diff(steps, axis=0)).max(axis=0),
+                       out=self.cmd_step)
+        self._prev_cmd = qd_c[-1].copy()
+        sel = t >= self.steady_from
+        if not np.any(sel):
+            return
+        _fold_max(self.err_st, err, sel)
+        ts, sq = t[sel], np.sum(x_tilde[sel] ** 2, axis=-1)
+        if self.t_first is None:
+            self.t_first, self.sq_first = float(ts[0]), sq[0].copy()
+        if self._prev_t is not None:
+            ts = np.concatenate([[self._prev_t], ts])
+            sq = np.concatenate([self._prev_sq[None], sq])
+        if len(ts) > 1:
+            self.sq_area += np.sum(0.5 * (sq[1:] + sq[:-1]) * np.diff(ts)[:, None], axis=0)
+        self._prev_t, self._prev_sq = float(ts[-1]), sq[-1].copy()
+
+    def result(self, row: int = 0) -> dict[str, Any]:
+        """Return the metrics of run ``row``, as :func:`tracking_metrics` words them."""
+        nan = lambda v: np.where(np.isinf(v), np.nan, v).tolist()  # noqa: E731
+        if self.t_first is None:
+            mean_sq = float('nan')
+        elif self.t_last > self.t_first:
+            mean_sq = float(self.sq_area[row] / (self.t_last - self.t_first))
+        else:
+            mean_sq = float(self.sq_first[row])
+        return {
+            'duration': self.t_end if self.samples else 0.0,
+            'max_err_transient': nan(self.err_tr[row]),
+            'max_err_steady': nan(self.err_st[row]) if self.long_enough else None,
+            'mean_sq_err_steady': mean_sq if self.long_enough else None,
+            'max_cmd': nan(self.cmd[row]),
+            'max_cmd_after_10ms': nan(self.cmd10[row]),
+        }
 
 
-def time_mean(t: FloatArray, v: FloatArray) -> float:
-    """Time average of a sampled scalar signal (trapezoidal; plain mean for one sample)."""
-    if len(t) < 2:
-        return float(np.mean(v)) if len(v) else float('nan')
-    return float(np.trapezoid(v, t) / (t[-1] - t[0]))
+def _fold_max(acc: FloatArray, v: FloatArray, sel) -> None:
+    """``acc = max(acc, max |v| over the selected samples)``, per run and column."""
+    if np.any(sel):
+        np.maximum(acc, v[sel].max(axis=0), out=acc)
 
 
 def tracking_metrics(t: FloatArray, x_tilde: FloatArray, qd_c: FloatArray) -> dict[str, Any]:
@@ -50,24 +136,17 @@ def tracking_metrics(t: FloatArray, x_tilde: FloatArray, qd_c: FloatArray) -> di
     -------
     dict
         ``max_err_transient`` (t <= 2 s, per axis), ``max_err_steady`` (last 10 s, per axis),
-        ``mean_sq_err_steady`` (E|x~|^2 over the last 10 s), ``max_cmd``, ``max_cmd_after_10ms``
-        (per joint), ``duration``.  Vectors as lists.  The two steady metrics are None for a
-        run shorter than 10 s (they would be the whole run's).
+        ``mean_sq_err_steady`` (E|x~|^2 over the last 10 s, trapezoidal time average),
+        ``max_cmd``, ``max_cmd_after_10ms`` (per joint), ``duration``.  Vectors as lists
+        (NaN where no sample falls in the window).  The two steady metrics are None for a run
+        shorter than 10 s (they would be the whole run's).
 
     """
-    t_end = float(t[-1]) if len(t) else 0.0
-    steady = (t >= t_end - STEADY_S)
-    long_enough = t_end >= STEADY_S
-    return {
-        'duration': t_end,
-        'max_err_transient': max_abs(t, x_tilde, t_max=TRANSIENT_S).tolist(),
-        'max_err_steady': (max_abs(t, x_tilde, t_min=t_end - STEADY_S).tolist()
-                           if long_enough else None),
-        'mean_sq_err_steady': (time_mean(t[steady], np.sum(x_tilde[steady] ** 2, axis=1))
-                               if long_enough else None),
-        'max_cmd': max_abs(t, qd_c).tolist(),
-        'max_cmd_after_10ms': max_abs(t, qd_c, t_min=SKIP_S).tolist(),
-    }
+    t = np.asarray(t, dtype=float)
+    qd_c = np.asarray(qd_c, dtype=float)
+    fold = TrackingFold(float(t[-1]) if len(t) else 0.0, 1, qd_c.shape[-1])
+    fold.add(t, np.asarray(x_tilde, dtype=float)[:, None], qd_c[:, None])
+    return fold.result()
 
 
 def format_metrics(m: dict[str, Any]) -> str:

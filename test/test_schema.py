@@ -143,3 +143,14 @@ def test_params_command_prints_tables_and_names_a_wrong_one(capsys):
     assert out.startswith('## Node `controller`') and '| `state_timeout` | float | `0.1` |' in out
     assert main(['params', 'contoller']) == 2
     assert "no parameter table 'contoller' (did you mean controller?)" in capsys.readouterr().err
+
+
+def test_numbers_in_exponent_form_are_numbers(tmp_path):
+    """YAML 1.1 reads 1e6 as a string; scenarios and --set read it as ROS does: a number."""
+    sc = load_scenario('ros', ['sim_robot.limits.velocity=1e6', 'controller.eps=[5E-1, 5, 5]'])
+    assert sc['sim_robot']['limits']['velocity'] == 1e6
+    assert sc['controller']['eps'] == [0.5, 5, 5]
+    f = tmp_path / 's.yaml'
+    f.write_text(resolve_config('ros').read_text().replace('physics_dt: 0.0005',
+                                                            'physics_dt: 5e-4'))
+    assert load_scenario(f)['sim_robot']['physics_dt'] == 5e-4

@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .controller_base import Evaluation, limit_command, pinv
-from .kernels import excitation_G, excitation_Q, kinematic_terms
+from .kernels import excitation_G, excitation_Q, kinematic_terms, mtv, mv
 from .params import section
 from .rbf import rbf_basis, RBFNetwork
 from .regressors import ExcitationRegressor, KinematicRegressor, make_gamma, UnitJacobians
@@ -73,7 +73,7 @@ def qd_r(J_hat_pinv: FloatArray, xd_des: FloatArray, varrho0: FloatArray,
         qd_r [rad/s].
 
     """
-    return J_hat_pinv @ (xd_des - varrho0 * psi_x)
+    return mv(J_hat_pinv, xd_des - varrho0 * psi_x)
 
 
 @njit(cache=True)
@@ -169,7 +169,7 @@ def vartheta(beta_hat: float, Ub: FloatArray, J_hat: FloatArray, x_tilde: FloatA
         numbers).
 
     """
-    return beta_hat * Ub + J_hat.T @ x_tilde + Q_Theta / (4.0 * varrho2)
+    return beta_hat * Ub + mtv(J_hat, x_tilde) + Q_Theta / (4.0 * varrho2)
 
 
 @njit(cache=True)
@@ -192,7 +192,7 @@ def qd_c(qd_ref: FloatArray, Upsilon_hat: FloatArray, vt: FloatArray) -> FloatAr
         qd_c [rad/s], before locked joints are zeroed.
 
     """
-    return qd_ref - Upsilon_hat @ vt
+    return qd_ref - mv(Upsilon_hat, vt)
 
 
 @njit(cache=True)
@@ -220,7 +220,7 @@ def theta_hat_rate(lam1: float, Y: FloatArray, x_tilde: FloatArray, gam1: float,
         d theta_hat / dt [m/s].
 
     """
-    return lam1 * (Y.T @ x_tilde) - gam1 * theta_hat
+    return lam1 * mtv(Y, x_tilde) - gam1 * theta_hat
 
 
 @njit(cache=True)
@@ -278,7 +278,7 @@ def Theta_hat_rate(lam3: float, varrho2: float, Q: FloatArray, z: FloatArray, ga
         d Theta_hat / dt [1/s].
 
     """
-    return lam3 / (4.0 * varrho2) * (Q.T @ z) - gam3 * Theta_hat
+    return lam3 / (4.0 * varrho2) * mtv(Q, z) - gam3 * Theta_hat
 
 
 @njit(cache=True)
@@ -395,7 +395,7 @@ def adaptive_law(q, qd, x, x_des, xd_des, c, units, B, cfg):
     U = U_vector(rbf_basis(np.concatenate((q, qdr)), cfg.centres, cfg.inv_eta2), n)
     Ub = U_bar(U, z, cfg.eps)
     Q = excitation_Q(B, z, cfg.iu0, cfg.iu1)
-    vt = vartheta(beta_hat, Ub, J_hat, x_tilde, Q @ Theta_hat, cfg.varrho2)
+    vt = vartheta(beta_hat, Ub, J_hat, x_tilde, mv(Q, Theta_hat), cfg.varrho2)
     u = qd_c(qdr, Ups, vt) * cfg.active
     rate = np.empty(c.shape[0])
     rate[:p] = theta_hat_rate(cfg.lam1, Y, x_tilde, cfg.gam1, theta_hat)
@@ -444,6 +444,55 @@ def feedthrough_gain(c, B, U, z, cfg):
     for i in range(n):
         K_v[i, :] *= cfg.active[i]
     return K_v
+
+
+@njit(cache=True)
+def adaptive_step_rows(dt, Q, QD, X, x_des, xd_des, C, units, B, cfg, command_limit, lo, hi):
+    """
+    Take the sampled step of :func:`adaptive_law` for each arm of a batch, compiled.
+
+    Per row as :meth:`AdaptiveNNController.step`: the law, the command limit, one Euler step of
+    the estimates over ``dt`` and the box ``[lo, hi]`` (infinite: no projection).
+
+    Parameters
+    ----------
+    dt : float
+        Sample period [s].
+    Q, QD : ndarray, shape (N, n)
+        Joint positions [rad] and velocities [rad/s].
+    X : ndarray, shape (N, 3)
+        Measured end-effector positions [m].
+    x_des, xd_des : ndarray, shape (3,)
+        Reference [m] and its velocity [m/s].
+    C : ndarray, shape (N, dim)
+        Estimates.
+    units : ndarray, shape (N, k, n, 3)
+        Unit Jacobians per arm.
+    B : ndarray, shape (N, ...)
+        Basis of Gamma(q) per arm.
+    cfg : LawConfig
+        Gains, network and grouping.
+    command_limit : float
+        Largest |qd_ci| (0: none) [rad/s].
+    lo, hi : ndarray, shape (dim,)
+        Box of the estimates.
+
+    Returns
+    -------
+    U : ndarray, shape (N, n)
+        Commands [rad/s].
+    C_next : ndarray, shape (N, dim)
+        Next estimates.
+
+    """
+    U = np.empty(Q.shape)
+    C_next = np.empty(C.shape)
+    for b in range(Q.shape[0]):
+        u, rate, _, _, _, _ = adaptive_law(Q[b], QD[b], X[b], x_des, xd_des, C[b], units[b],
+                                           B[b], cfg)
+        U[b] = limit_command(u, command_limit)[0]
+        C_next[b] = np.minimum(np.maximum(C[b] + dt * rate, lo), hi)
+    return U, C_next
 
 
 # --------------------------------------------------------------------------- parameters
@@ -592,6 +641,7 @@ class AdaptiveNNController:
             gam4=f64(P.gam4), centres=self.net.centres, inv_eta2=self.net.inv_eta2,
             damping=float(P.pinv_damping), active=f64(self.active))
         self._box = self._box_bounds()
+        self._no_box = (np.full(self.dim, -np.inf), np.full(self.dim, np.inf))
 
     def _box_bounds(self) -> tuple[FloatArray, FloatArray] | None:
         """Per-entry lower and upper bounds of the flat estimates (None: no projection)."""
@@ -663,3 +713,14 @@ class AdaptiveNNController:
         """
         ev = self.evaluate(q, qd, x, x_des, xd_des, c)
         return ev, self.project(c + dt * ev.rate)
+
+    def step_rows(self, dt: float, Q, QD, X, x_des, xd_des, C) -> tuple[FloatArray, FloatArray]:
+        """Take :meth:`step` for each row, compiled (:func:`adaptive_step_rows`)."""
+        f64 = lambda a: np.ascontiguousarray(a, dtype=float)  # noqa: E731
+        Q = f64(Q)
+        units = self._units.rows(Q)
+        B = self.excitation.gamma.basis_from_rows(Q, units[:, self.p:])
+        lo, hi = self._box if self._box is not None else self._no_box
+        return adaptive_step_rows(float(dt), Q, f64(QD), f64(X), f64(x_des), f64(xd_des),
+                                  f64(C), units, np.ascontiguousarray(B), self._law,
+                                  float(self.P.command_limit), lo, hi)

@@ -4,7 +4,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .controller_base import Evaluation, limit_command, pinv
+from .controller_base import Evaluation, limit_command, pinv, step_each
 from .regressors import KinematicRegressor
 from .robot import Robot, RobotDescription
 from .schema import Section
@@ -53,6 +53,10 @@ class ResolvedRate:
     def project(self, c):
         """Nothing to project."""
         return c
+
+    def step_rows(self, dt, Q, QD, X, x_des, xd_des, C):
+        """Take :meth:`step` for each row (:func:`step_each`)."""
+        return step_each(self, dt, Q, QD, X, x_des, xd_des, C)
 
     def step(self, dt, q, qd, x, x_des, xd_des, c):
         """Take one sampled step (no estimates to integrate)."""

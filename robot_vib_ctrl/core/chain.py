@@ -104,13 +104,13 @@ def _bodies(P, R, p, C, Iw):
         for k in range(3):
             C[i, k] = p[i, k] + R[i, k, 0] * P.r[i, 0] + R[i, k, 1] * P.r[i, 1] + \
                 R[i, k, 2] * P.r[i, 2]
-        for k in range(3):
+        for k in range(3):                  # row k of Iw = (row k of R I) R^T
+            r0, r1, r2 = R[i, k, 0], R[i, k, 1], R[i, k, 2]
+            a0 = r0 * P.I[i, 0, 0] + r1 * P.I[i, 1, 0] + r2 * P.I[i, 2, 0]
+            a1 = r0 * P.I[i, 0, 1] + r1 * P.I[i, 1, 1] + r2 * P.I[i, 2, 1]
+            a2 = r0 * P.I[i, 0, 2] + r1 * P.I[i, 1, 2] + r2 * P.I[i, 2, 2]
             for m in range(3):
-                acc = 0.0
-                for u in range(3):
-                    for v in range(3):
-                        acc += R[i, k, u] * P.I[i, u, v] * R[i, m, v]
-                Iw[i, k, m] = acc
+                Iw[i, k, m] = a0 * R[i, m, 0] + a1 * R[i, m, 1] + a2 * R[i, m, 2]
 
 
 @njit(cache=True)

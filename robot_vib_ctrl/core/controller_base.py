@@ -152,6 +152,51 @@ class Controller(Protocol):
         ...
 
 
+    def step_rows(self, dt: float, Q: FloatArray, QD: FloatArray, X: FloatArray,
+                  x_des: FloatArray, xd_des: FloatArray,
+                  C: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """
+        Take :meth:`step` for each row: the arms of a batch, one shared reference.
+
+        :func:`step_each` does it row by row; a controller may do it at once (compiled), with
+        the same numbers.
+
+        Parameters
+        ----------
+        dt : float
+            Sample period [s].
+        Q, QD : ndarray, shape (N, n)
+            Measured joint positions [rad] and velocities [rad/s].
+        X : ndarray, shape (N, 3)
+            Measured task-space positions [m].
+        x_des, xd_des : ndarray, shape (3,)
+            Reference [m] and its velocity [m/s], the same for every row.
+        C : ndarray, shape (N, dim)
+            Estimates.
+
+        Returns
+        -------
+        U : ndarray, shape (N, n)
+            Commands to hold for ``dt`` [rad/s].
+        C_next : ndarray, shape (N, dim)
+            Next estimates.
+
+        """
+        ...
+
+
+def step_each(ctrl: Controller, dt: float, Q: FloatArray, QD: FloatArray, X: FloatArray,
+              x_des: FloatArray, xd_des: FloatArray,
+              C: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Return :meth:`Controller.step_rows` by one :meth:`Controller.step` per row."""
+    U = np.empty(Q.shape)
+    C_next = np.empty(C.shape)
+    for b in range(Q.shape[0]):
+        ev, C_next[b] = ctrl.step(dt, Q[b], QD[b], X[b], x_des, xd_des, C[b])
+        U[b] = ev.qd_c
+    return U, C_next
+
+
 @njit(cache=True)
 def pinv(J_hat: FloatArray, damping: float = 0.0) -> FloatArray:
     """
@@ -174,7 +219,12 @@ def pinv(J_hat: FloatArray, damping: float = 0.0) -> FloatArray:
         ``J_hat^+`` [rad/m].
 
     """
-    A = J_hat @ J_hat.T
+    n = J_hat.shape[1]
+    A = np.zeros((3, 3))
+    for i in range(3):
+        for j in range(i, 3):
+            for k in range(n):
+                A[i, j] += J_hat[i, k] * J_hat[j, k]
     a, b, c = A[0, 0] + damping ** 2, A[0, 1], A[0, 2]
     d, e, f = A[1, 1] + damping ** 2, A[1, 2], A[2, 2] + damping ** 2
     co0, co1, co2 = d * f - e * e, c * e - b * f, b * e - c * d
@@ -183,9 +233,16 @@ def pinv(J_hat: FloatArray, damping: float = 0.0) -> FloatArray:
     inv[0, 0], inv[0, 1], inv[0, 2] = co0, co1, co2
     inv[1, 0], inv[1, 1], inv[1, 2] = co1, a * f - c * c, b * c - a * e
     inv[2, 0], inv[2, 1], inv[2, 2] = co2, b * c - a * e, a * d - b * b
-    return J_hat.T @ (inv / det)
+    out = np.zeros((n, 3))
+    for k in range(n):
+        for j in range(3):
+            for i in range(3):
+                out[k, j] += J_hat[i, k] * inv[i, j]
+            out[k, j] /= det
+    return out
 
 
+@njit(cache=True)
 def limit_command(u: FloatArray, limit: float) -> tuple[FloatArray, float]:
     """
     Scale ``u`` uniformly so that ``max |u_i| <= limit`` (0 = no limit): not in the paper.

@@ -50,13 +50,23 @@ def _gain(S: Section, p: Mapping[str, Any], key: str, n: int) -> FloatArray:
     return K
 
 
+def _times(K: FloatArray, v: FloatArray) -> FloatArray:
+    """Return ``K v`` for one vector (n,) or for each row of a batch (N, n): ``v K^T``."""
+    return v @ K.T
+
+
 def _check_positive_definite(K: FloatArray, name: str) -> None:
     if np.linalg.eigvalsh(0.5 * (K + K.T)).min() <= 0:
         raise ValueError(f'parameter {name} must be positive definite')
 
 
 class InnerLoop:
-    """Interface of a hidden torque loop."""
+    """
+    Interface of a hidden torque loop.
+
+    :meth:`torque` and :meth:`state_rate` take one robot's vectors, or the rows of a batch
+    (shape (N, n) and (N, n_states)) and then return rows too.
+    """
 
     kind = 'abstract'
     n: int
@@ -173,7 +183,7 @@ class PIVelocityLoop(InnerLoop):
         return q0 + np.linalg.solve(self.K_i, gravity0)
 
     def torque(self, q, qd, s, qd_c):
-        tau = -self.K_d @ (qd - qd_c) - self.K_i @ (q - s)
+        tau = -_times(self.K_d, qd - qd_c) - _times(self.K_i, q - s)
         if self.tau_max is not None:
             tau = np.clip(tau, -self.tau_max, self.tau_max)
         return tau
@@ -245,11 +255,11 @@ class PIDGravityLoop(InnerLoop):
 
     def torque(self, q, qd, s, qd_c):
         n = self.n
-        return (-self.K_d @ (qd - qd_c) - self.K_p @ (q - s[:n]) - self.K_i @ s[n:]
-                + self.gravity_scale * self._gravity(q))
+        return (-_times(self.K_d, qd - qd_c) - _times(self.K_p, q - s[..., :n])
+                - _times(self.K_i, s[..., n:]) + self.gravity_scale * self._gravity(q))
 
     def state_rate(self, q, qd, s, qd_c):
-        return np.concatenate([qd_c, q - s[:self.n]])
+        return np.concatenate([qd_c, q - s[..., :self.n]], axis=-1)
 
     def linear_parts(self):
         n, Z, eye = self.n, np.zeros((self.n, self.n)), np.eye(self.n)

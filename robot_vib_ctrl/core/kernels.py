@@ -12,6 +12,61 @@ import numpy as np
 
 
 @njit(cache=True)
+def mv(A, x):
+    """
+    Return ``A @ x`` by a plain loop.
+
+    For the small arrays of the laws this is several times faster than the BLAS call numba
+    makes of ``@``.
+
+    Parameters
+    ----------
+    A : ndarray, shape (r, c)
+        Matrix.
+    x : ndarray, shape (c,)
+        Vector.
+
+    Returns
+    -------
+    ndarray, shape (r,)
+
+    """
+    r, c = A.shape
+    out = np.zeros(r)
+    for i in range(r):
+        s = 0.0
+        for j in range(c):
+            s += A[i, j] * x[j]
+        out[i] = s
+    return out
+
+
+@njit(cache=True)
+def mtv(A, x):
+    """
+    Return ``A.T @ x`` by a plain loop (see :func:`mv`).
+
+    Parameters
+    ----------
+    A : ndarray, shape (r, c)
+        Matrix.
+    x : ndarray, shape (r,)
+        Vector.
+
+    Returns
+    -------
+    ndarray, shape (c,)
+
+    """
+    r, c = A.shape
+    out = np.zeros(c)
+    for i in range(r):
+        for j in range(c):
+            out[j] += A[i, j] * x[i]
+    return out
+
+
+@njit(cache=True)
 def dh_axes(q, alpha):
     """
     Compute the orientation chain of a revolute DH arm: joint axes and DH frame orientations.
@@ -37,18 +92,19 @@ def dh_axes(q, alpha):
     n = q.shape[0]
     z = np.empty((n, 3))
     R = np.empty((n, 3, 3))
-    P = np.eye(3)
     for i in range(n):
         c, s = np.cos(q[i]), np.sin(q[i])
         ca, sa = np.cos(alpha[i]), np.sin(alpha[i])
-        x = c * P[:, 0] + s * P[:, 1]          # columns of P Rz(q_i)
-        y = -s * P[:, 0] + c * P[:, 1]
-        zz = P[:, 2].copy()
-        z[i] = zz
-        R[i, :, 0] = x
-        R[i, :, 1] = ca * y + sa * zz          # ... times Rx(alpha_i)
-        R[i, :, 2] = -sa * y + ca * zz
-        P = R[i].copy()
+        for k in range(3):                     # row k of P = R_{i-1} (the base frame first)
+            p0 = R[i - 1, k, 0] if i else (1.0 if k == 0 else 0.0)
+            p1 = R[i - 1, k, 1] if i else (1.0 if k == 1 else 0.0)
+            p2 = R[i - 1, k, 2] if i else (1.0 if k == 2 else 0.0)
+            x = c * p0 + s * p1                # row k of the columns of P Rz(q_i)
+            y = -s * p0 + c * p1
+            z[i, k] = p2
+            R[i, k, 0] = x
+            R[i, k, 1] = ca * y + sa * p2      # ... times Rx(alpha_i)
+            R[i, k, 2] = -sa * y + ca * p2
     return z, R
 
 
@@ -270,17 +326,41 @@ def rosenbrock2_W(Minv, dtau_dq, dtau_dqd, dtau_ds, dtau_du, dsdot_dq, dsdot_ds,
     """
     n, ns = Minv.shape[0], dsdot_ds.shape[0]
     d = 2 * n + ns
-    Minv = np.triu(Minv) + np.triu(Minv, 1).T      # Pinocchio fills the upper triangle
-    J = np.zeros((d, d))
+    W = np.zeros((d, d))
+    B = np.empty((n, n))                  # dtau_dqd + dtau_du K_v
     for i in range(n):
-        J[i, n + i] = 1.0
-    J[n:2 * n, :n] = Minv @ dtau_dq
-    J[n:2 * n, n:2 * n] = Minv @ (dtau_dqd + dtau_du @ K_v)
-    J[n:2 * n, 2 * n:] = Minv @ dtau_ds
-    J[2 * n:, :n] = dsdot_dq
-    J[2 * n:, n:2 * n] = dsdot_du @ K_v
-    J[2 * n:, 2 * n:] = dsdot_ds
-    return np.eye(d) - gh * J             # inverted by the caller: numba's LAPACK compiles slowly
+        for j in range(n):
+            acc = dtau_dqd[i, j]
+            for k in range(n):
+                acc += dtau_du[i, k] * K_v[k, j]
+            B[i, j] = acc
+    for i in range(n):
+        W[i, n + i] = -gh
+        for j in range(n):                # qdd rows: Minv [dtau_dq, B, dtau_ds]
+            a = b = 0.0
+            for k in range(n):
+                m = Minv[min(i, k), max(i, k)]     # Pinocchio fills the upper triangle
+                a += m * dtau_dq[k, j]
+                b += m * B[k, j]
+            W[n + i, j] = -gh * a
+            W[n + i, n + j] = -gh * b
+        for j in range(ns):
+            a = 0.0
+            for k in range(n):
+                a += Minv[min(i, k), max(i, k)] * dtau_ds[k, j]
+            W[n + i, 2 * n + j] = -gh * a
+    for i in range(ns):                   # sdot rows: [dsdot_dq, dsdot_du K_v, dsdot_ds]
+        for j in range(n):
+            a = 0.0
+            for k in range(n):
+                a += dsdot_du[i, k] * K_v[k, j]
+            W[2 * n + i, j] = -gh * dsdot_dq[i, j]
+            W[2 * n + i, n + j] = -gh * a
+        for j in range(ns):
+            W[2 * n + i, 2 * n + j] = -gh * dsdot_ds[i, j]
+    for i in range(d):
+        W[i, i] += 1.0
+    return W                              # inverted by the caller: numba's LAPACK compiles slowly
 
 
 @njit(cache=True)
@@ -308,3 +388,193 @@ def basis_times(p, B, xi):
         for i in range(B.shape[1]):
             out[i] += p[k] * (B[k, i, 0] * xi[0] + B[k, i, 1] * xi[1] + B[k, i, 2] * xi[2])
     return out
+
+
+# ------------------------------------------------------- the same, over the rows of a batch
+
+@njit(cache=True)
+def unit_jacobians_rows(Q, alpha, idx, mask):
+    """
+    Return :func:`unit_jacobians` at each row of Q (the arms of a batch).
+
+    Parameters
+    ----------
+    Q : ndarray, shape (N, n)
+        Joint positions [rad].
+    alpha : ndarray, shape (n,)
+        DH twists [rad] (:func:`dh_axes`).
+    idx, mask
+        As :func:`unit_jacobians` takes them.
+
+    Returns
+    -------
+    ndarray, shape (N, K, n, 3)
+        Unit Jacobians [1/rad].
+
+    """
+    N = Q.shape[0]
+    K, n = mask.shape
+    out = np.empty((N, K, n, 3))
+    for b in range(N):
+        z, R = dh_axes(Q[b], alpha)
+        out[b] = unit_jacobians(z, R, idx, mask)
+    return out
+
+
+@njit(cache=True)
+def paper_basis_rows(Q):
+    """
+    Return :func:`paper_basis` at each row of Q.
+
+    Parameters
+    ----------
+    Q : ndarray, shape (N, 5)
+        Joint positions [rad].
+
+    Returns
+    -------
+    ndarray, shape (N, 7, 5, 3)
+        The basis of (31)-(32) per arm.
+
+    """
+    out = np.empty((Q.shape[0], 7, 5, 3))
+    for b in range(Q.shape[0]):
+        out[b] = paper_basis(Q[b].copy())
+    return out
+
+
+@njit(cache=True)
+def basis_times_rows(p, B, XI):
+    """
+    Return :func:`basis_times` for each arm of a batch.
+
+    Parameters
+    ----------
+    p : ndarray, shape (r,)
+        Grouped parameters [kg m].
+    B : ndarray, shape (N, r, n, 3)
+        Basis per arm.
+    XI : ndarray, shape (N, 3)
+        Base acceleration per arm [m/s^2].
+
+    Returns
+    -------
+    ndarray, shape (N, n)
+        Generalised vibration forces [N m].
+
+    """
+    out = np.empty((B.shape[0], B.shape[2]))
+    for b in range(B.shape[0]):
+        out[b] = basis_times(p, B[b], XI[b].copy())
+    return out
+
+
+@njit(cache=True)
+def rosenbrock2_W_rows(Minv, dtau_dq, dtau_dqd, dtau_ds, dtau_du, dsdot_dq, dsdot_ds, dsdot_du,
+                       K_v, gh):
+    """
+    Return :func:`rosenbrock2_W` for each arm of a batch (one M^-1 per arm, the loop shared).
+
+    Parameters
+    ----------
+    Minv : ndarray, shape (N, n, n)
+        Inverse inertia per arm [1/(kg m^2)].
+    dtau_dq, dtau_dqd, dtau_ds, dtau_du, dsdot_dq, dsdot_ds, dsdot_du, K_v, gh
+        As :func:`rosenbrock2_W` takes them.
+
+    Returns
+    -------
+    ndarray, shape (N, 2n + n_s, 2n + n_s)
+        W per arm.
+
+    """
+    d = 2 * Minv.shape[1] + dsdot_ds.shape[0]
+    out = np.empty((Minv.shape[0], d, d))
+    for b in range(Minv.shape[0]):
+        out[b] = rosenbrock2_W(Minv[b], dtau_dq, dtau_dqd, dtau_ds, dtau_du, dsdot_dq,
+                               dsdot_ds, dsdot_du, K_v, gh)
+    return out
+
+
+@njit(cache=True)
+def lu_factor_rows(A):
+    """
+    Factor each matrix of a batch, ``P A = L U`` with partial pivoting (no LAPACK).
+
+    Parameters
+    ----------
+    A : ndarray, shape (N, d, d)
+        Matrices (e.g. the W of each arm), left untouched.
+
+    Returns
+    -------
+    LU : ndarray, shape (N, d, d)
+        L below the diagonal (unit diagonal implied), U on and above it.
+    piv : ndarray of int, shape (N, d)
+        Row interchanges: row i was swapped with row ``piv[i]``.
+
+    """
+    N, d, _ = A.shape
+    LU = A.copy()
+    piv = np.empty((N, d), np.int64)
+    for b in range(N):
+        M = LU[b]
+        for k in range(d):
+            p = k
+            big = abs(M[k, k])
+            for i in range(k + 1, d):
+                if abs(M[i, k]) > big:
+                    big, p = abs(M[i, k]), i
+            piv[b, k] = p
+            if p != k:
+                for j in range(d):
+                    M[k, j], M[p, j] = M[p, j], M[k, j]
+            inv = 1.0 / M[k, k]
+            for i in range(k + 1, d):
+                f = M[i, k] * inv
+                M[i, k] = f
+                if f != 0.0:
+                    for j in range(k + 1, d):
+                        M[i, j] -= f * M[k, j]
+    return LU, piv
+
+
+@njit(cache=True)
+def lu_solve_rows(LU, piv, B):
+    """
+    Solve ``A x = b`` for each row of a batch, from :func:`lu_factor_rows`.
+
+    Parameters
+    ----------
+    LU, piv
+        The factors.
+    B : ndarray, shape (N, d)
+        Right-hand sides.
+
+    Returns
+    -------
+    ndarray, shape (N, d)
+        The solutions.
+
+    """
+    N, d = B.shape
+    X = np.empty((N, d))
+    for b in range(N):
+        x = X[b]
+        for i in range(d):
+            x[i] = B[b, i]
+        for k in range(d):
+            p = piv[b, k]
+            if p != k:
+                x[k], x[p] = x[p], x[k]
+        for i in range(d):
+            s = x[i]
+            for j in range(i):
+                s -= LU[b, i, j] * x[j]
+            x[i] = s
+        for i in range(d - 1, -1, -1):
+            s = x[i]
+            for j in range(i + 1, d):
+                s -= LU[b, i, j] * x[j]
+            x[i] = s / LU[b, i, i]
+    return X

@@ -19,11 +19,14 @@ import scipy.linalg
 
 from .kernels import (
     basis_times,
+    basis_times_rows,
     excitation_G,
     excitation_Q,
     kinematic_terms,
     paper_basis,
+    paper_basis_rows,
     unit_jacobians,
+    unit_jacobians_rows,
 )
 from .robot import Robot, RobotDescription
 
@@ -101,6 +104,24 @@ class UnitJacobians:
 
         """
         return unit_jacobians(z, R, self.idx, self.mask)
+
+    def rows(self, Q: FloatArray) -> FloatArray:
+        """
+        Return the unit Jacobians at each row of Q (the arms of a batch).
+
+        Parameters
+        ----------
+        Q : ndarray, shape (N, n)
+            Joint positions [rad].
+
+        Returns
+        -------
+        ndarray, shape (N, K, n, 3)
+            :meth:`__call__` per row [1/rad].
+
+        """
+        return unit_jacobians_rows(np.ascontiguousarray(Q, dtype=float), self.robot._alpha,
+                                   self.idx, self.mask)
 
 
 def _unit_jacobians(robot: Robot, q: FloatArray, vectors: list[BodyVector]) -> FloatArray:
@@ -279,6 +300,61 @@ class GammaModel:
         """
         return basis_times(self.p, self.basis(q), xi)
 
+    def basis_rows(self, Q: FloatArray) -> FloatArray:
+        """
+        Return :meth:`basis` at each row of Q.
+
+        Parameters
+        ----------
+        Q : ndarray, shape (N, n)
+            Joint positions [rad].
+
+        Returns
+        -------
+        ndarray, shape (N, r, n, 3)
+            ``Gamma_k(q)`` per arm.
+
+        """
+        return np.stack([self.basis(q) for q in Q])
+
+    def basis_from_rows(self, Q: FloatArray, units: FloatArray) -> FloatArray:
+        """
+        Return :meth:`basis_from` at each row of Q.
+
+        Parameters
+        ----------
+        Q : ndarray, shape (N, n)
+            Joint positions [rad].
+        units : ndarray, shape (N, len(vectors), n, 3)
+            Unit Jacobians of the model's ``vectors`` per arm [1/rad].
+
+        Returns
+        -------
+        ndarray, shape (N, r, n, 3)
+            ``Gamma_k(q)`` per arm.
+
+        """
+        return self.basis_rows(Q)
+
+    def times_rows(self, Q: FloatArray, XI: FloatArray) -> FloatArray:
+        """
+        Return :meth:`times` for each arm of a batch.
+
+        Parameters
+        ----------
+        Q : ndarray, shape (N, n)
+            Joint positions [rad].
+        XI : ndarray, shape (N, 3)
+            Base accelerations [m/s^2].
+
+        Returns
+        -------
+        ndarray, shape (N, n)
+            Gamma(q) xi per arm [N m].
+
+        """
+        return basis_times_rows(self.p, self.basis_rows(Q), np.ascontiguousarray(XI))
+
     @property
     def r(self) -> int:
         """Number of grouped parameters."""
@@ -371,6 +447,10 @@ class PhysicalGamma(GammaModel):
         """
         return -units
 
+    def basis_from_rows(self, Q: FloatArray, units: FloatArray) -> FloatArray:
+        """Return ``-units`` (:meth:`basis_from` of every row)."""
+        return -units
+
     def gamma(self, q: FloatArray) -> FloatArray:
         """
         Return the physical Gamma(q) = -m J_com(q)^T, straight from Pinocchio.
@@ -450,6 +530,10 @@ class PaperGamma(GammaModel):
 
         """
         return paper_basis(np.ascontiguousarray(q, dtype=float))
+
+    def basis_rows(self, Q: FloatArray) -> FloatArray:
+        """Return :meth:`basis` at each row of Q, compiled: shape (N, 7, 5, 3)."""
+        return paper_basis_rows(np.ascontiguousarray(Q, dtype=float))
 
 
 def make_gamma(kind: str, robot: Robot, name: str = 'gamma') -> GammaModel:

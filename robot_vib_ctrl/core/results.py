@@ -125,19 +125,54 @@ def run_metrics(r: RunData) -> dict[str, Any]:
     """
     ok = np.all(np.isfinite(r.x_tilde), axis=1)
     m = tracking_metrics(r.t[ok], r.x_tilde[ok], held_at(r.t[ok], r.t_cmd, r.qd_c))
-    m['samples'] = int(ok.sum())
-    m['missing_samples'] = int((~ok).sum())
-    if len(r.t_cmd) > 1:
-        m['max_cmd_step'] = np.abs(np.diff(r.qd_c, axis=0)).max(axis=0).tolist()
-        m['control_period'] = float(np.median(np.diff(r.t_cmd)))
-    m['final_estimates'] = {k: v[-1].tolist() for k, v in r.estimates.items() if len(v)}
-    if 'Theta_hat' in m['final_estimates']:
-        m['final_estimates']['|Theta_hat|'] = float(np.linalg.norm(r.estimates['Theta_hat'][-1]))
-    m['missing'] = list(r.missing)
-    m.update(_settings(r.config))
+    step = (np.abs(np.diff(r.qd_c, axis=0)).max(axis=0) if len(r.t_cmd) > 1 else None)
+    period = float(np.median(np.diff(r.t_cmd))) if len(r.t_cmd) > 1 else None
+    m = metrics_record(m, int(ok.sum()), int((~ok).sum()), step, period,
+                       {k: v[-1] for k, v in r.estimates.items() if len(v)}, r.missing, r.config)
     if r.tick_stats:
         s = r.tick_stats
         m.update(tick_stats_metrics(s['t'], s['fresh'], s['command_age'], s['tick_interval']))
+    return m
+
+
+def metrics_record(tracking: dict[str, Any], samples: int, missing_samples: int,
+                   max_cmd_step: FloatArray | None, control_period: float | None,
+                   final: dict[str, FloatArray], missing, config: dict) -> dict[str, Any]:
+    """
+    Return the record :func:`run_metrics` prints, from its parts (the batched rollouts too).
+
+    Parameters
+    ----------
+    tracking : dict
+        :func:`robot_vib_ctrl.metrics.tracking_metrics` of the run.
+    samples, missing_samples : int
+        Samples used, and samples without x or x_des.
+    max_cmd_step : ndarray, shape (n,), or None
+        max |qd_c(k) - qd_c(k-1)| per joint [rad/s] (None: fewer than two commands).
+    control_period : float or None
+        Median command spacing [s].
+    final : dict
+        Estimate label -> its last value.
+    missing : list of str
+        What the run lacks.
+    config : dict
+        The run's configuration (gives the run settings).
+
+    Returns
+    -------
+    dict
+
+    """
+    m = dict(tracking)
+    m['samples'], m['missing_samples'] = samples, missing_samples
+    if max_cmd_step is not None:
+        m['max_cmd_step'] = np.asarray(max_cmd_step).tolist()
+        m['control_period'] = control_period
+    m['final_estimates'] = {k: np.asarray(v).tolist() for k, v in final.items()}
+    if 'Theta_hat' in final:
+        m['final_estimates']['|Theta_hat|'] = float(np.linalg.norm(final['Theta_hat']))
+    m['missing'] = list(missing)
+    m.update(_settings(config))
     return m
 
 

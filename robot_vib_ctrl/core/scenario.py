@@ -9,6 +9,7 @@ import datetime as _dt
 from importlib import resources
 import json
 from pathlib import Path
+import re
 
 import yaml
 
@@ -16,6 +17,30 @@ from .. import __version__
 from .schema import check_scenario, set_dotted
 
 SECTIONS = ('sim_robot', 'controller', 'reference', 'run')
+
+
+class _Loader(yaml.SafeLoader):
+    """
+    YAML with the numbers of YAML 1.2 (and of ROS's parameter parser): ``1e6``, ``5E-3``.
+
+    PyYAML follows YAML 1.1, where a float needs a dot (``1.0e6``) and ``1e6`` is a string; a
+    scenario or a ``--set`` value saying ``1e6`` means the number.
+    """
+
+
+_Loader.add_implicit_resolver(
+    'tag:yaml.org,2002:float',
+    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                  |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+                  |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+                  |[-+]?\.(?:inf|Inf|INF)
+                  |\.(?:nan|NaN|NAN))$""", re.X),
+    list('-+0123456789.'))
+
+
+def parse_yaml(text: str):
+    """Parse YAML as scenarios and overrides are read (:class:`_Loader`)."""
+    return yaml.load(text, Loader=_Loader)  # noqa: S506 (a SafeLoader)
 
 
 def package_config_dir() -> Path:
@@ -54,7 +79,7 @@ def load_scenario(name: str | Path, overrides: list[str] | None = None) -> dict[
     """
     path = resolve_config(name)
     try:
-        raw = yaml.safe_load(path.read_text()) or {}
+        raw = parse_yaml(path.read_text()) or {}
     except yaml.YAMLError as exc:
         raise ValueError(f'{path}: not valid YAML: {exc}') from None
     if not isinstance(raw, dict):
@@ -79,7 +104,7 @@ def load_scenario(name: str | Path, overrides: list[str] | None = None) -> dict[
         key, value = item.split('=', 1)
         if key.split('.')[0] not in SECTIONS:
             raise ValueError(f'override {item!r}: section must be one of {SECTIONS}')
-        set_dotted(out, key, yaml.safe_load(value))
+        set_dotted(out, key, parse_yaml(value))
     if overrides:
         check_scenario(out)
     out['_source'] = {'path': str(path), 'overrides': list(overrides or [])}

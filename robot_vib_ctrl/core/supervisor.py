@@ -113,28 +113,59 @@ def shape(u: FloatArray, prev: FloatArray, limits: Limits, period: float) -> Flo
     Shape a command as UR does: scale it down to the limits.
 
     ``u`` is scaled to the velocity limit, then its change from ``prev`` to the acceleration
-    limit over one period (each a scaling of the whole vector).
+    limit over one period (each a scaling of the whole vector).  ``u`` and ``prev`` are one
+    command (n,) or the rows of a batch (N, n), each row shaped on its own.
     """
-    peak = np.max(np.abs(u)) if u.size else 0.0
-    if peak > limits.velocity:
-        u = u * (limits.velocity / peak)
+    if u.size == 0:
+        return u
+    vmax, dmax = limits.velocity, limits.acceleration * period
+    peak = np.max(np.abs(u), axis=-1, keepdims=True)
+    if np.any(peak > vmax):
+        u = u * (vmax / np.maximum(peak, vmax))         # rows within the limit: times 1
     du = u - prev
-    dmax = limits.acceleration * period
-    peak = np.max(np.abs(du)) if du.size else 0.0
-    if peak > dmax:
-        u = prev + du * (dmax / peak)
+    peak = np.max(np.abs(du), axis=-1, keepdims=True)
+    if np.any(peak > dmax):
+        u = np.where(peak > dmax, prev + du * (dmax / np.maximum(peak, dmax)), u)
     return u
+
+
+def _peaks(u: FloatArray, prev: FloatArray, period: float) -> tuple[FloatArray, FloatArray]:
+    """Return max |u| and max |u - prev| / period, per command (the last axis)."""
+    return np.max(np.abs(u), axis=-1), np.max(np.abs(u - prev), axis=-1) / period
 
 
 def violation(u: FloatArray, prev: FloatArray, limits: Limits, period: float) -> str | None:
     """Franka-like: why ``u`` after ``prev`` breaks a limit, or None."""
-    peak = float(np.max(np.abs(u))) if u.size else 0.0
+    if not u.size:
+        return None
+    peak, acc = (float(v) for v in _peaks(u, prev, period))
     if peak > limits.velocity:
         return f'velocity limit: |qd_c| = {peak:.4g} > {limits.velocity:g} rad/s'
-    acc = float(np.max(np.abs(u - prev))) / period if u.size else 0.0
     if acc > limits.acceleration * (1 + 1e-12):
         return f'acceleration limit: {acc:.4g} > {limits.acceleration:g} rad/s^2'
     return None
+
+
+def violates(u: FloatArray, prev: FloatArray, limits: Limits, period: float) -> FloatArray:
+    """
+    Tell, row by row, whether :func:`violation` would reject the commands of a batch.
+
+    Parameters
+    ----------
+    u, prev : ndarray, shape (N, n)
+        Commands and the commands held before them [rad/s].
+    limits : Limits
+        The firmware's limits.
+    period : float
+        Control period [s].
+
+    Returns
+    -------
+    ndarray of bool, shape (N,)
+
+    """
+    peak, acc = _peaks(u, prev, period)
+    return (peak > limits.velocity) | (acc > limits.acceleration * (1 + 1e-12))
 
 
 def decelerate(u: FloatArray, decel_limit: float, period: float) -> FloatArray:

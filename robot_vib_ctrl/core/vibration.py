@@ -118,26 +118,68 @@ class BaseVibration:
     """
     Sample path of (33) with a seeded generator; query ``xi(t)`` at non-decreasing times.
 
+    One generator gives one base (``xi`` of shape (3,)); a sequence of generators gives the
+    independent bases of a batch of robots (``xi`` of shape (N, 3)), row b drawn from
+    generator b exactly as a single base with that generator would be.
+
     Parameters
     ----------
     params : VibrationParams
-    rng : numpy.random.Generator
-        The only source of randomness.
+    rng : numpy.random.Generator or sequence of them
+        The only source of randomness (one per base).
 
     """
 
-    def __init__(self, params: VibrationParams, rng: np.random.Generator):
+    def __init__(self, params: VibrationParams, rng):
         self.params = params
-        self.rng = rng
+        self.single = isinstance(rng, np.random.Generator)
+        self.rngs = [rng] if self.single else list(rng)
         self._sigma = np.sqrt(params.power / params.t_c)
         self._decay = np.exp(-params.t_c / params.b)
         self._inv_b = 1.0 / params.b
         self._k = 0
-        self._xi_k = np.zeros(3)           # xi at the start of hold interval k
-        self._w = self._draw()
+        # xi at the start of hold interval k and the held noise: (3,) for one base, (N, 3)
+        self._xi_k = np.zeros(3) if self.single else np.zeros((len(self.rngs), 3))
+        self._w_rows = self._draw()
+
+    @classmethod
+    def stack(cls, bases: list['BaseVibration']) -> 'BaseVibration':
+        """
+        Return one batch of the given single bases, each continuing its own sample path.
+
+        Parameters
+        ----------
+        bases : list of BaseVibration
+            Single bases with the same parameters, all at the same hold interval.
+
+        Returns
+        -------
+        BaseVibration
+            Row b goes on as ``bases[b]`` would (it takes over their generators).
+
+        """
+        p0 = bases[0].params
+        same = all(np.array_equal(b.params.b, p0.b) and np.array_equal(b.params.power, p0.power)
+                   and b.params.t_c == p0.t_c and b.params.enabled == p0.enabled for b in bases)
+        if len({b._k for b in bases}) > 1 or not same or not all(b.single for b in bases):
+            raise ValueError('bases to stack need the same parameters and hold interval')
+        out = cls.__new__(cls)
+        out.__dict__.update(bases[0].__dict__)
+        out.single = False
+        out.rngs = [g for b in bases for g in b.rngs]
+        out._xi_k = np.stack([b._xi_k for b in bases])
+        out._w_rows = np.stack([b._w_rows for b in bases])
+        return out
+
+    @property
+    def _w(self) -> FloatArray:
+        """Noise sample held now (shape (3,) for one base, (N, 3) for a batch)."""
+        return self._w_rows
 
     def _draw(self) -> FloatArray:
-        return self._sigma * self.rng.standard_normal(3)
+        if self.single:
+            return self._sigma * self.rngs[0].standard_normal(3)
+        return np.array([self._sigma * g.standard_normal(3) for g in self.rngs])
 
     def xi(self, t: float) -> FloatArray:
         """
@@ -150,19 +192,19 @@ class BaseVibration:
 
         Returns
         -------
-        ndarray, shape (3,)
-            xi [m/s^2] (zeros if not ``enabled``).
+        ndarray, shape (3,) or (N, 3)
+            xi [m/s^2] (zeros if not ``enabled``), one row per base of a batch.
 
         """
         if not self.params.enabled:
-            return np.zeros(3)
+            return np.zeros(3) if self.single else np.zeros((len(self.rngs), 3))
         tc = self.params.t_c
         k = math.floor(t / tc + 1e-9)
         if k < self._k:
             raise ValueError(f'vibration queried backwards in time (t={t})')
         while self._k < k:
-            self._xi_k = self._w + (self._xi_k - self._w) * self._decay
-            self._w = self._draw()
+            self._xi_k = self._w_rows + (self._xi_k - self._w_rows) * self._decay
+            self._w_rows = self._draw()
             self._k += 1
         e = np.exp((k * tc - t) * self._inv_b)
-        return self._w + (self._xi_k - self._w) * e
+        return self._w_rows + (self._xi_k - self._w_rows) * e

@@ -55,7 +55,7 @@ import numpy as np
 from numpy.typing import NDArray
 import pinocchio as pin
 
-from .controller_base import Evaluation, limit_command, pinv
+from .controller_base import Evaluation, limit_command, pinv, step_each
 from .robot import Robot, RobotDescription
 from .schema import Section
 
@@ -577,6 +577,10 @@ class WangObserverAdaptive:
         sl = self.slices['w_hat_I']
         c[sl] = np.clip(c[sl], self.P.w_hat_I_min, self.P.w_hat_I_max)
         return c
+
+    def step_rows(self, dt, Q, QD, X, x_des, xd_des, C):
+        """Take :meth:`step` for each row (:func:`step_each`)."""
+        return step_each(self, dt, Q, QD, X, x_des, xd_des, C)
 
     def step(self, dt: float, q, qd, x, x_des, xd_des, c) -> tuple[Evaluation, FloatArray]:
         """
