@@ -3,8 +3,8 @@ Command line of robot_vib_ctrl (``robot_vib_ctrl <command>`` or ``python -m robo
 
 Commands: ``run`` (a scenario offline, recorded to a run file, metrics printed), ``ros`` (the
 same over ROS 2, one process per node), ``report`` (metrics and figures of run files),
-``recover`` (salvage a killed recording), ``reproduce`` (the Sec. V.1 tables), ``params`` (the
-parameter schema) and ``urdf``.
+``recover`` (salvage a killed recording), ``reproduce`` (the Sec. V.1 tables), ``study``
+(seeds x parameter sets, batched), ``params`` (the parameter schema) and ``urdf``.
 """
 
 import argparse
@@ -25,6 +25,17 @@ def seed(text: str) -> int:
         raise argparse.ArgumentTypeError(f'must be an integer >= 0, got {text!r}') from None
     if value < 0:
         raise argparse.ArgumentTypeError(f'must be an integer >= 0, got {value}')
+    return value
+
+
+def positive_int(text: str) -> int:
+    """Argparse type: an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'must be an integer >= 1, got {text!r}') from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f'must be an integer >= 1, got {value}')
     return value
 
 
@@ -91,6 +102,38 @@ def cmd_urdf(args) -> int:
     from .core.scenario import load_scenario
     sc = load_scenario(args.config)
     sys.stdout.write(to_urdf(RobotDescription.from_mapping(section(sc['sim_robot'], 'robot'))))
+    return 0
+
+
+def cmd_study(args) -> int:
+    """Run (or resume) a study: rows to Parquet, the summary printed and written, figures."""
+    from tqdm import tqdm
+
+    from .study.engine import run_study
+    from .study.spec import load_spec
+    spec = load_spec(args.spec)                       # a bad spec: before anything is made
+    out = Path(args.out or Path('studies') / Path(args.spec).stem)
+    total = len(spec.cases) * len(spec.seeds)
+    print(f'study {args.spec}: {len(spec.cases)} cases x {len(spec.seeds)} seeds = {total} '
+          f'runs -> {out}', file=sys.stderr)
+    bar = None if args.quiet else tqdm(total=total, unit='run', file=sys.stderr,
+                                       dynamic_ncols=True, desc='study')
+
+    def progress(done: int, _total: int) -> None:
+        if bar is not None:
+            bar.n = done
+            bar.refresh()
+    try:
+        rows = run_study(spec, out, address=args.address, workers=args.workers,
+                         chunk=args.chunk, progress=progress)
+    finally:
+        if bar is not None:
+            bar.close()
+    from .analysis.study_plots import write_study_report
+    from .study.summary import markdown
+    summary = write_study_report(rows, spec, out, figures=not args.no_figures)
+    print(markdown(summary))
+    print(f'rows: {out / "rows.parquet"}; summary: {out / "summary.md"}')
     return 0
 
 
@@ -245,6 +288,20 @@ def build_parser() -> argparse.ArgumentParser:
     u = sub.add_parser('urdf', help="print the URDF of a scenario's robot")
     u.add_argument('config', nargs='?', default='paper')
     u.set_defaults(func=cmd_urdf)
+    st = sub.add_parser('study', help='seeds x parameter sets, batched, on local cores or Ray: '
+                                      'rows (Parquet), summary with 95 % intervals, figures')
+    st.add_argument('spec', help='study spec (YAML: scenario, set, seeds, grid, cases)')
+    st.add_argument('--out', help='study directory (resumed if it holds this study) '
+                                  '[studies/<spec name>]')
+    st.add_argument('--address', help="run on Ray: 'local' (an instance of this machine's own, "
+                                      "on 127.0.0.1), 'auto' or ray://host:port (a cluster); "
+                                      'default: local processes')
+    st.add_argument('--workers', type=positive_int, help='local processes [every core]')
+    st.add_argument('--chunk', type=positive_int, default=25,
+                    help='seeds per batch (one task) [25]')
+    st.add_argument('--no-figures', action='store_true')
+    st.add_argument('--quiet', action='store_true', help='no progress bar')
+    st.set_defaults(func=cmd_study)
     pa = sub.add_parser('params', help='every parameter: type, default, range, unit, equation')
     pa.add_argument('tables', nargs='*', metavar='TABLE',
                     help='sim_robot, controller, reference, run or node:<name> (sim_robot, '

@@ -1,0 +1,141 @@
+"""
+Figures and report of a study.
+
+A metric against each swept parameter with its 95 % band, a box per case, and the controller
+types side by side; ``summary.md`` and ``summary.json``.
+"""
+
+import json
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use('Agg')  # noqa: E402 - headless by design (reports, CI)
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..study.engine import SCALARS  # noqa: E402
+from ..study.summary import describe  # noqa: E402
+
+#: the metrics drawn
+SHOWN = ('steady_max_err', 'mean_sq_err_steady', 'peak_cmd')
+CONTROLLER = 'controller.type'
+
+
+def _value(row: dict, key: str):
+    raw = row.get(f'case.{key}')
+    return None if raw is None else json.loads(raw)
+
+
+def _finite(rows, metric):
+    return [r[metric] for r in rows if not r['diverged'] and np.isfinite(r[metric])]
+
+
+def metric_vs_parameter(rows: list[dict[str, Any]], key: str, others: list[str],
+                        metric: str):
+    """
+    Draw the mean of ``metric`` against the swept ``key``, with its 95 % interval as a band.
+
+    One line per combination of the ``others`` swept keys (e.g. each controller type).
+    """
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    groups: dict = {}
+    for r in rows:
+        groups.setdefault(tuple(json.dumps(_value(r, k)) for k in others), []).append(r)
+    for label, grp in groups.items():
+        xs = sorted({_value(r, key) for r in grp}, key=float)
+        d = [describe(_finite([r for r in grp if _value(r, key) == x], metric)) for x in xs]
+        mean = np.array([s['mean'] for s in d])
+        lo, hi = np.array([s['ci95'][0] for s in d]), np.array([s['ci95'][1] for s in d])
+        name = ', '.join(f'{k}={json.loads(v)}' for k, v in zip(others, label, strict=True))
+        line, = ax.plot(xs, mean, 'o-', label=name or 'mean')
+        ax.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.25, lw=0)
+    ax.set_xlabel(key)
+    ax.set_ylabel(f'{metric}\n{SCALARS[metric]}', fontsize=8)
+    if all(float(_value(r, key)) > 0 for r in rows):
+        ax.set_xscale('log')
+    ax.set_title(f'{metric} vs {key}: mean and 95 % interval over seeds', fontsize=9)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def box_per_case(rows: list[dict[str, Any]], case_ids: list[str], metric: str):
+    """Draw one box of ``metric`` over the seeds per case (diverged runs left out, counted)."""
+    fig, ax = plt.subplots(figsize=(max(5.0, 0.6 * len(case_ids) + 2), 4.2))
+    data = [_finite([r for r in rows if r['case'] == c], metric) for c in case_ids]
+    ax.boxplot([d if d else [np.nan] for d in data], showmeans=True)
+    ax.set_xticks(range(1, len(case_ids) + 1))
+    ax.set_xticklabels([f'{c}\n({sum(r["diverged"] for r in rows if r["case"] == c)} div.)'
+                        for c in case_ids], rotation=30, ha='right', fontsize=7)
+    ax.set_ylabel(f'{metric}\n{SCALARS[metric]}', fontsize=8)
+    ax.set_title(f'{metric} per case over seeds', fontsize=9)
+    ax.grid(True, axis='y', alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def controllers_side_by_side(rows: list[dict[str, Any]]):
+    """Draw the shown metrics per controller type, one panel each."""
+    types = list(dict.fromkeys(_value(r, CONTROLLER) for r in rows))
+    shown = [m for m in SHOWN if _finite(rows, m)]
+    fig, axes = plt.subplots(1, len(shown), figsize=(4.0 * len(shown), 4.0), squeeze=False)
+    for ax, metric in zip(axes[0], shown, strict=True):
+        data = [_finite([r for r in rows if _value(r, CONTROLLER) == t], metric) for t in types]
+        ax.boxplot([d if d else [np.nan] for d in data], showmeans=True)
+        ax.set_xticks(range(1, len(types) + 1))
+        ax.set_xticklabels(types, rotation=20, fontsize=8)
+        ax.set_title(metric, fontsize=9)
+        ax.grid(True, axis='y', alpha=0.3)
+    fig.suptitle('controller types side by side (every case of each type, over seeds)',
+                 fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def write_study_report(rows: list[dict[str, Any]], spec, out: Path,
+                       figures: bool = True) -> dict[str, Any]:
+    """
+    Write ``summary.json``, ``summary.md`` and (``figures``) ``figures/`` of a study.
+
+    Returns the summary (:func:`robot_vib_ctrl.study.summary.summarize`).
+    """
+    from ..study.summary import markdown, summarize
+    ids = [c.id for c in spec.cases]
+    summary = summarize(rows, ids)
+    (out / 'summary.json').write_text(json.dumps(summary, indent=2))
+    text = markdown(summary)
+    if figures:
+        made = study_figures(rows, ids, spec.swept, out / 'figures')
+        text += '\n' + '\n'.join(f'![{p.stem}](figures/{p.name})' for p in made) + '\n'
+    (out / 'summary.md').write_text(f'# Study {out.name}\n\n' + text)
+    return summary
+
+
+def study_figures(rows: list[dict[str, Any]], case_ids: list[str], swept: list[str],
+                  out: Path) -> list[Path]:
+    """Write the study's figures into ``out``; return their paths."""
+    out.mkdir(parents=True, exist_ok=True)
+    made = []
+
+    def save(fig, name):
+        fig.savefig(out / name, dpi=110)
+        plt.close(fig)
+        made.append(out / name)
+
+    numeric = [k for k in swept
+               if all(isinstance(_value(r, k), (int, float)) and not isinstance(
+                   _value(r, k), bool) for r in rows)]
+    shown = [m for m in SHOWN if _finite(rows, m)]          # (steady metrics need 10 s runs)
+    for key in numeric:
+        others = [k for k in swept if k != key]
+        for metric in shown:
+            save(metric_vs_parameter(rows, key, others, metric),
+                 f'{metric}_vs_{key.replace(".", "_")}.png')
+    for metric in shown:
+        save(box_per_case(rows, case_ids, metric), f'box_{metric}.png')
+    if CONTROLLER in swept and shown:
+        save(controllers_side_by_side(rows), 'controllers.png')
+    return made

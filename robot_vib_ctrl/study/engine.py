@@ -1,0 +1,328 @@
+"""
+Running a study: tasks of batched rollouts, on local processes or on Ray, written as they end.
+
+A task is one case and a chunk of its seeds, run as one batch
+(:func:`~robot_vib_ctrl.core.batch.simulate_batch`).  :func:`run_task` is the one task
+function: the local executor (a process pool on every core) and Ray (``--address``) both run
+it, so a row is the same wherever it ran, and row (case, k) is ``robot_vib_ctrl run`` of the
+case with ``--seed k``.
+
+The study directory:
+
+* ``study.json``: the spec, the package and dependency versions, the machine;
+* ``rows/part-*.parquet``: the rows of each finished task, written to a temporary name and
+  renamed (a killed study leaves whole parts only);
+* ``rows.parquet``: every row, once the study is complete;
+* ``summary.md``, ``summary.json`` and ``figures/``.
+
+Run again on the same directory, a study runs only the rows no part holds (resume); a
+directory of another study is refused.
+"""
+
+from concurrent.futures import as_completed, ProcessPoolExecutor
+import datetime as _dt
+import importlib.metadata
+import json
+import multiprocessing
+import os
+from pathlib import Path
+import platform
+import time
+from typing import Any, Callable, Iterable
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from .. import __version__
+from ..core.batch import simulate_batch
+from .spec import StudySpec
+
+#: the only address a local Ray instance uses
+LOOPBACK = '127.0.0.1'
+#: packages whose versions go into study.json
+DEPENDENCIES = ('numpy', 'scipy', 'numba', 'pin', 'pyarrow', 'ray', 'optuna', 'PyYAML')
+#: metrics with one value per axis / per joint, stored element by element
+VECTORS = {'max_err_transient': 3, 'max_err_steady': 3, 'max_cmd': None,
+           'max_cmd_after_10ms': None, 'max_cmd_step': None}
+#: the scalar metrics of a row (summaries and tuning): name -> description
+SCALARS = {
+    'steady_max_err': 'max_j max|x~_j| over the last 10 s [m]',
+    'mean_sq_err_steady': 'E|x~|^2 over the last 10 s [m^2]',
+    'transient_max_err': 'max_j max|x~_j| for t <= 2 s [m]',
+    'peak_cmd': 'max_i max|qd_ci| for t > 10 ms [rad/s]',
+    'peak_cmd_step': 'max_i max|qd_ci(k) - qd_ci(k-1)| [rad/s]',
+}
+
+
+def flatten_metrics(m: dict[str, Any] | None, n: int) -> dict[str, Any]:
+    """
+    Return the columns of a row from :func:`run_metrics` (NaN for a diverged run).
+
+    Vectors become ``<name>_<i>``; the scalars of :data:`SCALARS` are their maxima.
+    """
+    out: dict[str, Any] = {}
+    m = m or {}
+    for name, size in VECTORS.items():
+        v = m.get(name)
+        size = size or n
+        vals = [np.nan] * size if v is None else [float(x) for x in v]
+        for i, x in enumerate(vals):
+            out[f'{name}_{i}'] = x
+    out['steady_max_err'] = _max(m.get('max_err_steady'))
+    out['mean_sq_err_steady'] = (float(m['mean_sq_err_steady'])
+                                 if m.get('mean_sq_err_steady') is not None else np.nan)
+    out['transient_max_err'] = _max(m.get('max_err_transient'))
+    out['peak_cmd'] = _max(m.get('max_cmd_after_10ms'))
+    out['peak_cmd_step'] = _max(m.get('max_cmd_step'))
+    out['duration'] = float(m.get('duration', np.nan))
+    out['final_estimates'] = json.dumps(m.get('final_estimates', {}))
+    return out
+
+
+def _max(v) -> float:
+    return float(np.max(v)) if v is not None and len(v) else np.nan
+
+
+def run_task(task: dict) -> list[dict[str, Any]]:
+    """
+    Run one task (a case, a chunk of seeds) as a batch; return its rows.
+
+    Parameters
+    ----------
+    task : dict
+        ``case`` (id), ``values`` (its overrides), ``scenario`` (loaded), ``seeds``.
+
+    Returns
+    -------
+    list of dict
+        One row per seed: the case, the seed, divergence, wall time and the metrics.
+
+    """
+    t0 = time.perf_counter()
+    res = simulate_batch(task['scenario'], task['seeds'])
+    wall = (time.perf_counter() - t0) / len(task['seeds'])
+    n = len(task['scenario']['controller']['robot']['joints'])
+    rows = []
+    for b, seed in enumerate(task['seeds']):
+        row = {'case': task['case'], 'seed': int(seed),
+               'diverged': res.diverged[b] is not None,
+               't_diverged': np.nan if res.t_diverged[b] is None else float(res.t_diverged[b]),
+               'divergence': res.diverged[b] or '', 'run_alone': bool(res.single[b]),
+               'wall_s': wall, 'batch_rows': len(task['seeds'])}
+        row.update({f'case.{k}': json.dumps(v) for k, v in task['values'].items()})
+        row.update(flatten_metrics(res.metrics[b], n))
+        rows.append(row)
+    return rows
+
+
+def tasks_of(spec: StudySpec, done: set, chunk: int) -> list[dict]:
+    """Return the tasks of the rows not in ``done`` ((case, seed) pairs), ``chunk`` seeds each."""
+    out = []
+    for case in spec.cases:
+        todo = [s for s in spec.seeds if (case.id, s) not in done]
+        for i in range(0, len(todo), chunk):
+            out.append({'case': case.id, 'values': case.values, 'scenario': case.scenario,
+                        'seeds': todo[i:i + chunk]})
+    return out
+
+
+# ------------------------------------------------------------------------------ the store
+
+class StudyStore:
+    """
+    The rows of a study directory, written task by task (see module docstring).
+
+    Parameters
+    ----------
+    root : Path
+        The study directory.
+    spec : StudySpec
+        The study: a directory that holds another study's rows is refused.
+
+    """
+
+    def __init__(self, root: Path, spec: StudySpec):
+        self.root, self.spec = Path(root), spec
+        self.parts = self.root / 'rows'
+        meta = self.root / 'study.json'
+        record = study_record(spec)
+        if meta.exists():
+            old = json.loads(meta.read_text())
+            if old.get('fingerprint') != spec.fingerprint:
+                raise ValueError(f'{self.root} holds another study (its cases differ): give a '
+                                 'new --out, or delete it')
+            record['created'] = old.get('created', record['created'])
+        self.parts.mkdir(parents=True, exist_ok=True)
+        _write_atomic(meta, json.dumps(record, indent=2))     # the seeds may have grown
+        for tmp in self.parts.glob('*.tmp'):          # a part a killed study was writing
+            tmp.unlink()
+
+    def rows(self) -> list[dict[str, Any]]:
+        """Return every stored row, each (case, seed) once, in spec order."""
+        seen, out = set(), []
+        for part in sorted(self.parts.glob('part-*.parquet')):
+            for row in pq.read_table(part).to_pylist():
+                key = (row['case'], row['seed'])
+                if key not in seen:
+                    seen.add(key)
+                    out.append(row)
+        order = {(c.id, s): i for i, (c, s) in
+                 enumerate((c, s) for c in self.spec.cases for s in self.spec.seeds)}
+        return sorted((r for r in out if (r['case'], r['seed']) in order),
+                      key=lambda r: order[(r['case'], r['seed'])])
+
+    def done(self) -> set:
+        """Return the (case, seed) pairs already stored."""
+        return {(r['case'], r['seed']) for r in self.rows()}
+
+    def add(self, rows: list[dict[str, Any]]) -> None:
+        """Store the rows of one task (one new part)."""
+        if not rows:
+            return
+        name = f'part-{time.time_ns()}-{os.getpid()}.parquet'
+        tmp = self.parts / (name + '.tmp')
+        pq.write_table(pa.Table.from_pylist(rows), tmp)
+        os.replace(tmp, self.parts / name)
+
+    def finish(self) -> Path:
+        """Write ``rows.parquet`` (every row) and return it."""
+        out = self.root / 'rows.parquet'
+        tmp = self.root / 'rows.parquet.tmp'
+        pq.write_table(pa.Table.from_pylist(self.rows()), tmp)
+        os.replace(tmp, out)
+        return out
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + '.tmp')
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def study_record(spec: StudySpec) -> dict[str, Any]:
+    """Return what ``study.json`` holds: the spec, the versions, the machine."""
+    versions = {}
+    for name in DEPENDENCIES:
+        try:
+            versions[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            versions[name] = None
+    return {'spec': spec.raw, 'fingerprint': spec.fingerprint,
+            'cases': [{'id': c.id, 'values': c.values} for c in spec.cases],
+            'robot_vib_ctrl': __version__, 'dependencies': versions,
+            'machine': {'platform': platform.platform(), 'python': platform.python_version(),
+                        'processor': platform.processor(), 'cpus': os.cpu_count()},
+            'created': _dt.datetime.now(_dt.timezone.utc).isoformat(timespec='seconds')}
+
+
+# ---------------------------------------------------------------------------- executors
+
+def run_local(tasks: list[dict], workers: int) -> Iterable[list[dict]]:
+    """Run tasks on a pool of local processes; yield each task's rows as it ends."""
+    if workers <= 1 or len(tasks) <= 1:
+        for task in tasks:
+            yield run_task(task)
+        return
+    ctx = multiprocessing.get_context('spawn')
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        futures = [pool.submit(run_task, t) for t in tasks]
+        try:
+            for f in as_completed(futures):
+                yield f.result()
+        except BaseException:
+            for f in futures:
+                f.cancel()
+            raise
+
+
+def start_ray(address: str, workers: int | None = None) -> None:
+    """
+    Connect to Ray: ``local`` starts an instance of this machine's own, else ``address``.
+
+    The local instance binds to 127.0.0.1 (node IP set explicitly), with the dashboard and
+    usage statistics off: no traffic leaves the loopback interface.
+    """
+    os.environ.setdefault('RAY_USAGE_STATS_ENABLED', '0')
+    if address == 'local':
+        # On Linux Ray swaps a node IP of 127.0.0.1 for the machine's routable address and
+        # binds its servers there; as a single-machine ("not a cluster") instance it keeps the
+        # loopback address for the node and every server.  The variable reaches the processes
+        # Ray starts; the constant is read again at each use in this one.
+        os.environ['RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER'] = '0'
+    import ray
+    if ray.is_initialized():
+        return
+    if address == 'local':
+        from ray._private import ray_constants
+        ray_constants.ENABLE_RAY_CLUSTER = False
+        ray.init(num_cpus=workers or os.cpu_count(), include_dashboard=False,
+                 _node_ip_address=LOOPBACK, log_to_driver=False, configure_logging=False)
+    else:
+        ray.init(address=address, log_to_driver=False)
+
+
+def run_ray(tasks: list[dict]) -> Iterable[list[dict]]:
+    """Run tasks on Ray (:func:`start_ray` first); yield each task's rows as it ends."""
+    import ray
+    remote = ray.remote(num_cpus=1, max_retries=0)(run_task)
+    pending = [remote.remote(t) for t in tasks]
+    try:
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            yield ray.get(ready[0])
+    except BaseException:
+        for ref in pending:
+            ray.cancel(ref, force=True)
+        raise
+
+
+def run_study(spec: StudySpec, out: Path, *, address: str | None = None,
+              workers: int | None = None, chunk: int = 25,
+              progress: Callable[[int, int], None] | None = None) -> list[dict[str, Any]]:
+    """
+    Run (or resume) a study into ``out``; return its rows.
+
+    Parameters
+    ----------
+    spec : StudySpec
+        The study.
+    out : Path
+        The study directory (created; resumed if it holds rows of this study).
+    address : str, optional
+        None: local processes; ``local``: a Ray instance of this machine's own; ``auto`` or
+        ``ray://host:port``: a Ray cluster.
+    workers : int, optional
+        Local processes (default: every core).
+    chunk : int
+        Seeds per task (one batch).
+    progress : callable, optional
+        ``progress(rows_done, rows_total)`` after each task.
+
+    Returns
+    -------
+    list of dict
+
+    """
+    if chunk < 1:
+        raise ValueError(f'--chunk must be >= 1, got {chunk}')
+    store = StudyStore(out, spec)
+    done = store.done()
+    total = len(spec.cases) * len(spec.seeds)
+    tasks = tasks_of(spec, done, chunk)
+    count = len(done)
+    if progress:
+        progress(count, total)
+    workers = workers or os.cpu_count() or 1
+    if address is None:
+        results = run_local(tasks, workers)
+    else:
+        start_ray(address, workers)
+        results = run_ray(tasks)
+    for rows in results:
+        store.add(rows)
+        count += len(rows)
+        if progress:
+            progress(count, total)
+    store.finish()
+    return store.rows()

@@ -1,0 +1,196 @@
+"""
+A study spec: cases (a grid and/or a list of overrides) times an explicit list of seeds.
+
+.. code-block:: yaml
+
+    scenario: ros                    # shipped name or a scenario file (relative to the spec)
+    set: [run.duration=25]           # overrides common to every case (optional)
+    seeds: [1, 2, 3]                 # or {start: 0, stop: 100}: seeds 0..99
+    grid:                            # every combination (optional)
+      controller.varrho2: [0.1, 0.5, 1.0]
+    cases:                           # and/or a list (optional); each a mapping of overrides,
+      - {controller.type: adaptive_nn}           # with an optional 'name'
+      - {name: baseline, controller.type: resolved_rate}
+
+With both, every listed case is combined with every grid point.  Every case is validated as
+``--set`` is (the schema: unknown keys name the nearest one, values in range) before anything
+runs or is written.
+"""
+
+from dataclasses import dataclass, field
+import hashlib
+import itertools
+import json
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from ..core.scenario import load_scenario, parse_yaml, resolve_config
+
+SPEC_KEYS = ('scenario', 'set', 'seeds', 'grid', 'cases')
+
+
+@dataclass(frozen=True)
+class Case:
+    """
+    One configuration of a study.
+
+    Attributes
+    ----------
+    id : str
+        Stable name: ``name`` if given, else ``key=value,...`` of its overrides (``base``).
+    values : dict
+        Override key -> value (the case's own, not the common ``set``).
+    scenario : dict
+        The loaded, validated scenario of the case (without ``_source``).
+
+    """
+
+    id: str
+    values: dict
+    scenario: dict = field(repr=False, compare=False)
+
+
+@dataclass(frozen=True)
+class StudySpec:
+    """
+    A loaded, validated study (see the module docstring).
+
+    Attributes
+    ----------
+    scenario : str
+        The scenario file.
+    common : list of str
+        ``section.key=value`` overrides of every case.
+    seeds : list of int
+    cases : list of Case
+    swept : list of str
+        The override keys that vary between cases (the figures' x axes and groups).
+    raw : dict
+        The spec as written (normalised), stored with the results.
+
+    """
+
+    scenario: str
+    common: list
+    seeds: list
+    cases: list
+    swept: list
+    raw: dict
+
+    @property
+    def fingerprint(self) -> str:
+        """
+        Return a hash of the cases: a directory holds the rows of one set of cases.
+
+        The seeds are not in it: a study run again with more seeds adds their rows.
+        """
+        key = {'scenario': [c.scenario for c in self.cases], 'ids': [c.id for c in self.cases]}
+        return hashlib.sha256(json.dumps(key, sort_keys=True, default=str)
+                              .encode()).hexdigest()[:16]
+
+
+def override(key: str, value: Any) -> str:
+    """``section.key=value`` as ``--set`` takes it (the value as JSON, which is YAML)."""
+    return f'{key}={json.dumps(value)}'
+
+
+def _seeds(raw) -> list[int]:
+    if isinstance(raw, dict):
+        unknown = set(raw) - {'start', 'stop'}
+        if unknown or 'stop' not in raw:
+            raise ValueError("seeds: a list of integers or {start: a, stop: b} (b excluded), "
+                             f'got {raw!r}')
+        raw = list(range(int(raw.get('start', 0)), int(raw['stop'])))
+    if not isinstance(raw, list) or not raw:
+        raise ValueError('seeds: give a non-empty list of integers >= 0 (or {start, stop})')
+    if not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in raw):
+        raise ValueError(f'seeds must be integers >= 0, got {raw!r}')
+    if len(set(raw)) != len(raw):
+        raise ValueError('seeds: each seed once')
+    return list(raw)
+
+
+def _mapping(raw, what: str) -> dict:
+    if raw is None:
+        return {}
+    if not isinstance(raw, dict):
+        raise ValueError(f'{what} must be a mapping of section.key: value')
+    return dict(raw)
+
+
+def load_spec(path: str | Path) -> StudySpec:
+    """
+    Read and validate a study spec; ValueError (one line) or FileNotFoundError if it is bad.
+
+    Parameters
+    ----------
+    path : str or Path
+        The spec file (YAML).
+
+    Returns
+    -------
+    StudySpec
+
+    """
+    path = Path(path)
+    try:
+        raw = parse_yaml(path.read_text())
+    except OSError as exc:
+        raise FileNotFoundError(f'cannot read the study spec {path}: {exc.strerror}') from None
+    except yaml.YAMLError as exc:
+        raise ValueError(f'{path}: not valid YAML: {exc}') from None
+    if not isinstance(raw, dict):
+        raise ValueError(f'{path}: a study spec is a mapping ({", ".join(SPEC_KEYS)})')
+    try:
+        return _build(raw, path.parent)
+    except ValueError as exc:
+        raise ValueError(f'{path}: {exc}') from None
+
+
+def _build(raw: dict, base: Path) -> StudySpec:
+    unknown = set(raw) - set(SPEC_KEYS)
+    if unknown:
+        raise ValueError(f'unknown keys {sorted(unknown)} (a spec has {", ".join(SPEC_KEYS)})')
+    name = raw.get('scenario', 'ros')
+    local = base / str(name)
+    scenario = str(local if local.is_file() else resolve_config(str(name)))
+    common = raw.get('set') or []
+    if not isinstance(common, list) or not all(isinstance(s, str) for s in common):
+        raise ValueError('set: a list of section.key=value strings')
+    seeds = _seeds(raw.get('seeds'))
+    grid = _mapping(raw.get('grid'), 'grid')
+    for key, values in grid.items():
+        if not isinstance(values, list) or not values:
+            raise ValueError(f'grid: {key} needs a non-empty list of values')
+    listed = raw.get('cases') or [{}]
+    if not isinstance(listed, list) or not all(isinstance(c, dict) for c in listed):
+        raise ValueError('cases: a list of mappings of section.key: value')
+    cases, ids = [], set()
+    for entry in listed:
+        entry = dict(entry)
+        label = entry.pop('name', None)
+        for point in itertools.product(*grid.values()):
+            values = {**entry, **dict(zip(grid, point, strict=True))}
+            cid = ','.join(filter(None, [str(label) if label else '',
+                                         *(f'{k}={v}' for k, v in values.items()
+                                           if not label or k in grid)])) or 'base'
+            if cid in ids:
+                raise ValueError(f'two cases are both {cid!r}: give them names')
+            ids.add(cid)
+            try:
+                sc = load_scenario(scenario, [*common, *(override(k, v)
+                                                         for k, v in values.items())])
+            except ValueError as exc:
+                raise ValueError(f'case {cid}: {exc}') from None
+            sc.pop('_source', None)
+            if sc['run'].get('mode', 'sampled') != 'sampled':
+                raise ValueError(f'case {cid}: a study runs the sampled mode (run.mode sampled)')
+            cases.append(Case(cid, values, sc))
+    keys = list(dict.fromkeys(k for c in cases for k in c.values))
+    swept = [k for k in keys if len({json.dumps(c.values.get(k), default=str)
+                                     for c in cases}) > 1]
+    norm = {'scenario': scenario, 'set': common, 'seeds': seeds, 'grid': grid,
+            'cases': raw.get('cases') or []}
+    return StudySpec(scenario, common, seeds, cases, swept, norm)

@@ -1,0 +1,205 @@
+"""robot_vib_ctrl study: rows, summary, resume after SIGKILL, Ray on loopback, bad specs."""
+
+import json
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from robot_vib_ctrl.study.engine import flatten_metrics, run_study, SCALARS
+from robot_vib_ctrl.study.spec import load_spec
+
+SPEC = """
+scenario: ros
+set: [run.duration=1.5]
+seeds: [3, 4]
+grid:
+  controller.varrho2: [0.5, 1.0]
+"""
+
+
+def write(path: Path, text: str) -> Path:
+    path.write_text(text)
+    return path
+
+
+def cli(*args, cwd=None, timeout=600):
+    return subprocess.run([sys.executable, '-m', 'robot_vib_ctrl', *args], capture_output=True,
+                          text=True, cwd=cwd, timeout=timeout)
+
+
+@pytest.fixture(scope='module')
+def local_study(tmp_path_factory):
+    """The 4-run study on two local processes, through the command line."""
+    tmp = tmp_path_factory.mktemp('study')
+    spec = write(tmp / 'four.yaml', SPEC)
+    p = cli('study', str(spec), '--out', str(tmp / 'out'), '--workers', '2', '--quiet')
+    assert p.returncode == 0, p.stderr
+    return tmp / 'out', p.stdout, load_spec(spec)
+
+
+def test_a_four_run_local_study_writes_rows_a_summary_and_figures(local_study):
+    out, stdout, spec = local_study
+    rows = pq.read_table(out / 'rows.parquet').to_pylist()
+    assert [(r['case'], r['seed']) for r in rows] == [
+        ('controller.varrho2=0.5', 3), ('controller.varrho2=0.5', 4),
+        ('controller.varrho2=1.0', 3), ('controller.varrho2=1.0', 4)]
+    assert all(not r['diverged'] and r['wall_s'] > 0 for r in rows)
+    assert {json.loads(r['case.controller.varrho2']) for r in rows} == {0.5, 1.0}
+    assert set(SCALARS) <= set(rows[0])
+    summary = json.loads((out / 'summary.json').read_text())
+    case = summary['cases']['controller.varrho2=0.5']
+    assert case['runs'] == 2 and case['diverged'] == 0
+    peaks = [r['peak_cmd'] for r in rows[:2]]
+    assert case['peak_cmd']['mean'] == pytest.approx(np.mean(peaks), abs=1e-15)
+    assert "Student's t" in summary['method'] and 'peak_cmd' in stdout
+    record = json.loads((out / 'study.json').read_text())
+    assert record['dependencies']['pyarrow'] and record['machine']['cpus']
+    assert record['spec']['seeds'] == [3, 4]
+    assert (out / 'summary.md').read_text().count('| controller.varrho2=') >= 2
+    assert (out / 'figures' / 'box_peak_cmd.png').stat().st_size > 5000
+    assert (out / 'figures' / 'peak_cmd_vs_controller_varrho2.png').exists()
+
+
+def test_row_k_is_robot_vib_ctrl_run_with_seed_k(local_study, tmp_path):
+    out, _, _ = local_study
+    row = pq.read_table(out / 'rows.parquet').to_pylist()[3]
+    p = cli('run', 'ros', '--set', 'run.duration=1.5', '--set', 'controller.varrho2=1.0',
+            '--seed', '4', '--no-record', '--quiet', '--json', str(tmp_path / 'm.json'))
+    assert p.returncode == 0, p.stderr
+    expected = flatten_metrics(json.loads((tmp_path / 'm.json').read_text()), 5)
+    for key, value in expected.items():
+        if isinstance(value, float) and np.isnan(value):
+            assert np.isnan(row[key]), key
+        elif isinstance(value, float):
+            assert row[key] == pytest.approx(value, rel=0, abs=1e-12), key
+        else:                                                # the final estimates (JSON)
+            got, want = json.loads(row[key]), json.loads(value)
+            assert set(got) == set(want)
+            for label in want:
+                np.testing.assert_allclose(got[label], want[label], rtol=0, atol=1e-12)
+
+
+def test_resuming_runs_only_what_is_missing_and_another_study_is_refused(local_study,
+                                                                         tmp_path):
+    out, _, spec = local_study
+    parts = sorted((out / 'rows').glob('part-*.parquet'))
+    rows = run_study(spec, out)                                  # complete: runs nothing
+    assert len(rows) == 4 and sorted((out / 'rows').glob('part-*.parquet')) == parts
+    other = load_spec(write(tmp_path / 'other.yaml', SPEC.replace('[0.5, 1.0]', '[0.5, 2.0]')))
+    with pytest.raises(ValueError, match='holds another study'):
+        run_study(other, out)
+    copy = tmp_path / 'copy'                                     # more seeds: only theirs run
+    copy.mkdir()
+    for f in out.glob('*.json'):
+        (copy / f.name).write_bytes(f.read_bytes())
+    (copy / 'rows').mkdir()
+    for f in parts:
+        (copy / 'rows' / f.name).write_bytes(f.read_bytes())
+    more = load_spec(write(tmp_path / 'more.yaml', SPEC.replace('[3, 4]', '[3, 4, 7]')))
+    rows = run_study(more, copy, workers=1)
+    assert len(rows) == 6 and len(list((copy / 'rows').glob('part-*.parquet'))) == len(parts) + 2
+    assert json.loads((copy / 'study.json').read_text())['spec']['seeds'] == [3, 4, 7]
+
+
+def test_a_sigkilled_study_resumes_without_recomputing_or_duplicating_rows(tmp_path):
+    spec_path = write(tmp_path / 'kill.yaml', SPEC.replace('seeds: [3, 4]',
+                                                           'seeds: [0, 1, 2, 3, 4, 5]'))
+    out = tmp_path / 'out'
+    p = subprocess.Popen([sys.executable, '-m', 'robot_vib_ctrl', 'study', str(spec_path),
+                          '--out', str(out), '--workers', '1', '--chunk', '1', '--quiet'],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                         start_new_session=True)
+    deadline = time.monotonic() + 300
+    while len(list((out / 'rows').glob('part-*.parquet'))) < 3 and time.monotonic() < deadline:
+        time.sleep(0.05)
+        assert p.poll() is None, 'the study ended before it could be killed'
+    os.killpg(p.pid, signal.SIGKILL)
+    p.wait(timeout=30)
+    before = {f.name: f.read_bytes() for f in (out / 'rows').glob('part-*.parquet')}
+    assert 3 <= len(before) < 12 and not (out / 'rows.parquet').exists()
+    spec = load_spec(spec_path)
+    rows = run_study(spec, out, workers=1, chunk=1)
+    after = {f.name: f.read_bytes() for f in (out / 'rows').glob('part-*.parquet')}
+    assert all(after[name] == data for name, data in before.items())     # kept, untouched
+    assert len(after) == 12                                 # one part per row: none twice
+    keys = [(r['case'], r['seed']) for r in rows]
+    assert len(keys) == len(set(keys)) == 12
+    stored = [tuple(r.values()) for f in after for r in
+              pq.read_table(out / 'rows' / f).select(['case', 'seed']).to_pylist()]
+    assert len(stored) == len(set(stored)) == 12
+    assert pq.read_table(out / 'rows.parquet').num_rows == 12
+
+
+def _listening() -> set:
+    """The (address, port) of every listening TCP socket of this machine (/proc/net)."""
+    out = set()
+    for name in ('tcp', 'tcp6'):
+        path = Path('/proc/net') / name
+        if not path.exists():
+            continue
+        for line in path.read_text().splitlines()[1:]:
+            f = line.split()
+            if f[3] == '0A':                                 # LISTEN
+                addr, port = f[1].split(':')
+                out.add((addr, int(port, 16)))
+    return out
+
+
+LOOPBACK_HEX = {'0100007F', '0000000000000000FFFF00000100007F',
+                '00000000000000000000000001000000'}
+
+
+def test_a_study_on_a_local_ray_instance_gives_the_rows_of_the_local_executor(local_study,
+                                                                            tmp_path):
+    import ray
+    out, _, spec = local_study
+    before = _listening()
+    try:
+        rows = run_study(spec, tmp_path / 'ray', address='local', workers=2)
+        node = ray.nodes()[0]
+        assert node['NodeManagerAddress'] == '127.0.0.1'
+        opened = _listening() - before
+        assert opened and all(addr in LOOPBACK_HEX for addr, _ in opened), opened
+    finally:
+        ray.shutdown()
+    local = pq.read_table(out / 'rows.parquet').to_pylist()
+    assert len(rows) == len(local) == 4
+    for a, b in zip(rows, local, strict=True):
+        for key in a:
+            if key in ('wall_s',):
+                continue
+            if isinstance(a[key], float) and np.isnan(a[key]):
+                assert np.isnan(b[key]), key
+            else:
+                assert a[key] == b[key], key
+
+
+@pytest.mark.parametrize('text, message', [
+    (SPEC.replace('controller.varrho2', 'controller.varho2'),
+     'unknown parameter controller.varho2 (did you mean controller.varrho2?)'),
+    (SPEC.replace('seeds: [3, 4]', 'seeds: []'), 'seeds: give a non-empty list'),
+    (SPEC.replace('seeds: [3, 4]', 'seeds: [1, -2]'), 'seeds must be integers >= 0'),
+    (SPEC + 'sweep: {}\n', "unknown keys ['sweep']"),
+    (SPEC.replace('[0.5, 1.0]', '[0.5, -1.0]'), 'controller.varrho2 must be > 0'),
+    ('- a\n- b\n', 'a study spec is a mapping'),
+])
+def test_a_bad_spec_is_one_line_and_makes_nothing(tmp_path, text, message):
+    spec = write(tmp_path / 'bad.yaml', text)
+    p = cli('study', str(spec), '--out', str(tmp_path / 'out'), cwd=tmp_path)
+    assert p.returncode == 2, p.stderr
+    assert message in p.stderr and 'Traceback' not in p.stderr, p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1, p.stderr
+    assert not (tmp_path / 'out').exists()
+
+
+def test_an_unreadable_spec_is_one_line(tmp_path):
+    p = cli('study', str(tmp_path / 'missing.yaml'), cwd=tmp_path)
+    assert p.returncode == 2 and 'cannot read the study spec' in p.stderr, p.stderr
+    assert 'Traceback' not in p.stderr
