@@ -36,7 +36,7 @@ def cli(*args, cwd=None, timeout=600):
 
 @pytest.fixture(scope='module')
 def local_study(tmp_path_factory):
-    """The 4-run study on two local processes, through the command line."""
+    """Run the 4-run study on two local processes, through the command line."""
     tmp = tmp_path_factory.mktemp('study')
     spec = write(tmp / 'four.yaml', SPEC)
     p = cli('study', str(spec), '--out', str(tmp / 'out'), '--workers', '2', '--quiet')
@@ -138,7 +138,7 @@ def test_a_sigkilled_study_resumes_without_recomputing_or_duplicating_rows(tmp_p
 
 
 def _listening() -> set:
-    """The (address, port) of every listening TCP socket of this machine (/proc/net)."""
+    """Return the (address, port) of every listening TCP socket of the machine (/proc/net)."""
     out = set()
     for name in ('tcp', 'tcp6'):
         path = Path('/proc/net') / name

@@ -100,7 +100,7 @@ def _seeds(raw) -> list[int]:
     if isinstance(raw, dict):
         unknown = set(raw) - {'start', 'stop'}
         if unknown or 'stop' not in raw:
-            raise ValueError("seeds: a list of integers or {start: a, stop: b} (b excluded), "
+            raise ValueError('seeds: a list of integers or {start: a, stop: b} (b excluded), '
                              f'got {raw!r}')
         raw = list(range(int(raw.get('start', 0)), int(raw['stop'])))
     if not isinstance(raw, list) or not raw:
