@@ -4,7 +4,8 @@ Command line of robot_vib_ctrl (``robot_vib_ctrl <command>`` or ``python -m robo
 Commands: ``run`` (a scenario offline, recorded to a run file, metrics printed), ``ros`` (the
 same over ROS 2, one process per node), ``report`` (metrics and figures of run files),
 ``recover`` (salvage a killed recording), ``reproduce`` (the Sec. V.1 tables), ``study``
-(seeds x parameter sets, batched), ``params`` (the parameter schema) and ``urdf``.
+(seeds x parameter sets, batched), ``tune`` (gains by Optuna), ``params`` (the parameter
+schema) and ``urdf``.
 """
 
 import argparse
@@ -134,6 +135,84 @@ def cmd_study(args) -> int:
     summary = write_study_report(rows, spec, out, figures=not args.no_figures)
     print(markdown(summary))
     print(f'rows: {out / "rows.parquet"}; summary: {out / "summary.md"}')
+    return 0
+
+
+def cmd_tune(args) -> int:
+    """Tune controller gains with Optuna; write the best scenario, the Pareto front, held-out."""
+    from tqdm import tqdm
+
+    from .analysis.study_plots import pareto_figure, plt
+    from .core.scenario import load_scenario
+    from .study.engine import run_local, run_ray, study_record, tasks_of
+    from .study.spec import Case, StudySpec
+    from .study.summary import describe, markdown, summarize
+    from .study.tune import best_scenario, best_trial, feasible, load_tune_spec, pareto, tune
+    spec = load_tune_spec(args.spec)                  # a bad spec: before anything is made
+    out = Path(args.out or Path('tuning') / Path(args.spec).stem)
+    print(f'tune {args.spec}: {len(spec.params)} gains, {spec.trials} trials x '
+          f'{len(spec.train)} training seeds ({spec.sampler}) -> {out}', file=sys.stderr)
+    bar = None if args.quiet else tqdm(total=spec.trials, unit='trial', file=sys.stderr,
+                                       dynamic_ncols=True, desc='tune')
+
+    def progress(done: int, _total: int) -> None:
+        if bar is not None:
+            bar.n = done
+            bar.refresh()
+    try:
+        study = tune(spec, out, workers=args.workers or 1, address=args.address,
+                     progress=progress)
+    finally:
+        if bar is not None:
+            bar.close()
+    trials = [t for t in study.trials if t.state.name == 'COMPLETE']
+    best = best_trial(study)
+    front = pareto(study)
+    points = [{'number': t.number, 'err': t.user_attrs.get('mean_steady_max_err'),
+               'peak': t.user_attrs.get('max_peak_cmd'), 'feasible': feasible(t)}
+              for t in trials if not t.user_attrs.get('diverged', 1)]
+    fig = pareto_figure(points, [t.number for t in front], best.number if best else None,
+                        spec.constraints.get('peak_cmd'))
+    fig.savefig(out / 'pareto.png', dpi=110)
+    plt.close(fig)
+    lines = ['| trial | mean steady max err [m] | max peak cmd [rad/s] | feasible | gains |',
+             '|---|---|---|---|---|']
+    lines += [f'| {t.number} | {t.user_attrs["mean_steady_max_err"]:.4g} | '
+              f'{t.user_attrs["max_peak_cmd"]:.4g} | {"yes" if feasible(t) else "no"} | '
+              + ', '.join(f'{k}={v:.4g}' for k, v in t.params.items()) + ' |' for t in front]
+    (out / 'pareto.md').write_text('# Pareto front: steady error against peak command\n\n'
+                                   + '\n'.join(lines) + '\n')
+    record = {'spec': spec.raw, 'trials': len(trials),
+              'feasible': sum(feasible(t) for t in trials)}
+    if best is None:
+        (out / 'tune.json').write_text(json.dumps(record, indent=2))
+        print(f'no feasible trial in {len(trials)}: see {out / "pareto.md"}')
+        return 1
+    (out / 'best.yaml').write_text(best_scenario(spec, best.params))
+    sc = load_scenario(out / 'best.yaml')           # what run and ros will read
+    sc.pop('_source', None)
+    held = StudySpec(str(out / 'best.yaml'), [], spec.test,
+                     [Case('best', dict(best.params), sc)], [], {})
+    tasks = tasks_of(held, set(), 25)              # Ray is started already with --address
+    chunks = run_local(tasks, args.workers or 1) if args.address is None else run_ray(tasks)
+    rows = [r for rs in chunks for r in rs]
+    summary = summarize(rows, ['best'])
+    record.update(best={'trial': best.number, 'params': best.params, 'objective': best.value},
+                  heldout={'seeds': spec.test, 'summary': summary['cases']['best'],
+                           'method': summary['method']},
+                  versions=study_record(held)['dependencies'])
+    (out / 'tune.json').write_text(json.dumps(record, indent=2))
+    print(f'best trial {best.number} of {len(trials)} ({record["feasible"]} feasible): '
+          + ', '.join(f'{k}={v:.4g}' for k, v in best.params.items()))
+    print(f'training objective ({spec.objective}, mean over {len(spec.train)} seeds): '
+          f'{best.value:.4g}')
+    d = describe([r[spec.objective] for r in rows if not r['diverged']])
+    print(f'held-out seeds ({len(spec.test)}): {spec.objective} mean {d["mean"]:.4g}, 95 % CI '
+          f'[{d["ci95"][0]:.4g}, {d["ci95"][1]:.4g}]')
+    (out / 'heldout.md').write_text('# The best configuration on held-out seeds\n\n'
+                                    + markdown(summary))
+    print(f'scenario: {out / "best.yaml"}; Pareto front: {out / "pareto.md"}, '
+          f'{out / "pareto.png"}; held out: {out / "heldout.md"}')
     return 0
 
 
@@ -302,6 +381,18 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument('--no-figures', action='store_true')
     st.add_argument('--quiet', action='store_true', help='no progress bar')
     st.set_defaults(func=cmd_study)
+    tu = sub.add_parser('tune', help='tune controller gains with Optuna (TPE or CMA-ES): the '
+                                     'best scenario, the Pareto front, held-out seeds')
+    tu.add_argument('spec', help='tuning spec (YAML: scenario, set, train_seeds, test_seeds, '
+                                 'sampler, sampler_seed, trials, params, objective, '
+                                 'constraints)')
+    tu.add_argument('--out', help='tuning directory (tune.sqlite resumes) [tuning/<spec name>]')
+    tu.add_argument('--workers', type=positive_int,
+                    help="workers sharing the trials' storage [1: deterministic]")
+    tu.add_argument('--address', help="run the workers on Ray: 'local', 'auto' or "
+                                      'ray://host:port')
+    tu.add_argument('--quiet', action='store_true', help='no progress bar')
+    tu.set_defaults(func=cmd_tune)
     pa = sub.add_parser('params', help='every parameter: type, default, range, unit, equation')
     pa.add_argument('tables', nargs='*', metavar='TABLE',
                     help='sim_robot, controller, reference, run or node:<name> (sim_robot, '

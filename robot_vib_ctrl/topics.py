@@ -38,3 +38,7 @@ BASE_FRAME = 'base_link'
 
 #: MCAP metadata record holding a run's configuration
 RUN_METADATA = 'robot_vib_ctrl.run'
+
+#: the end of the sim's log line when its protective stop is complete (FAULT, brakes engaged);
+#: a launch that lost a loop node waits for it before it stops the robot
+FAULT_HOLD_TEXT = 'brakes engaged, holding the stop pose'

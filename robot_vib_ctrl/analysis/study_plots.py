@@ -139,3 +139,48 @@ def study_figures(rows: list[dict[str, Any]], case_ids: list[str], swept: list[s
     if CONTROLLER in swept and shown:
         save(controllers_side_by_side(rows), 'controllers.png')
     return made
+
+
+def pareto_figure(points: list[dict[str, Any]], front: list[int], best: int | None,
+                  limit: float | None = None):
+    """
+    Draw steady error against peak command for every trial, the Pareto front and the best.
+
+    Parameters
+    ----------
+    points : list of dict
+        ``number``, ``err`` (mean steady max error [m]), ``peak`` (max peak command
+        [rad/s]), ``feasible``.
+    front : list of int
+        Trial numbers on the front, in order of error.
+    best : int or None
+        The best feasible trial.
+    limit : float, optional
+        The peak-command constraint, drawn as a line.
+
+    """
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    ok = [p for p in points if p['feasible']]
+    bad = [p for p in points if not p['feasible']]
+    ax.scatter([p['peak'] for p in bad], [p['err'] for p in bad], s=14, c='0.7',
+               label='infeasible trial')
+    ax.scatter([p['peak'] for p in ok], [p['err'] for p in ok], s=16, c='C0',
+               label='feasible trial')
+    by = {p['number']: p for p in points}
+    if front:
+        ax.plot([by[n]['peak'] for n in front], [by[n]['err'] for n in front], 'C1.-',
+                label='Pareto front')
+    if best is not None:
+        ax.scatter([by[best]['peak']], [by[best]['err']], s=120, marker='*', c='C3', zorder=5,
+                   label=f'best (trial {best})')
+    if limit is not None:
+        ax.axvline(limit, color='C3', lw=0.8, ls='--', label=f'peak limit {limit:g} rad/s')
+    ax.set_xlabel('max over training seeds of max|qd_ci|, t > 10 ms [rad/s]')
+    ax.set_ylabel('mean over training seeds of\nmax_j max|x~_j|, last 10 s [m]')
+    if any(p['err'] is not None and np.isfinite(p['err']) and p['err'] > 0 for p in points):
+        ax.set_yscale('log')
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7)
+    ax.set_title('tuning: steady error against peak command', fontsize=9)
+    fig.tight_layout()
+    return fig

@@ -60,6 +60,9 @@ class Param:
     #: function implementing the equation gives it (tested against the docstrings)
     eq: tuple = ()
     arg: str = ''
+    #: the search range of ``robot_vib_ctrl tune`` (low, high), searched log-uniformly: a
+    #: range of values worth trying, inside the valid range (empty: not tuned by default)
+    tune: tuple = ()
 
     def range_text(self) -> str:
         """``> 0``, ``in [0, 1]``, ``one of 'a', 'b'`` or ''."""
@@ -167,35 +170,36 @@ CONTROLLER = {
     'varpi': _v(REQUIRED, 'varpi_j of the performance function (14)', 'm', writable=True,
                 applies_to=(NN,), eq=('(14)',), arg='varpi', **POS),
     'varrho0': _v(1.0, 'varrho_0: task-space gain of (13)', '', writable=True,
-                  applies_to=(NN,), eq=('(13)',), arg='varrho0', **POS),
+                  applies_to=(NN,), eq=('(13)',), arg='varrho0', tune=(0.5, 50.0), **POS),
     'varrho1': _f(1.0, 'varrho_1 of (14)', '', writable=True, applies_to=(NN,), eq=('(14)',),
-                  arg='varrho1', **POS),
+                  arg='varrho1', tune=(0.1, 10.0), **POS),
     'varrho2': _f(REQUIRED, 'varrho_2 of (20) and (26)', '', writable=True, applies_to=(NN,),
-                  eq=('(20)', '(26)'), arg='varrho2', **POS),
+                  eq=('(20)', '(26)'), arg='varrho2', tune=(0.01, 10.0), **POS),
     'eps': _v(5.0, 'epsilon_i of U_bar (22)', '', writable=True, applies_to=(NN,),
-              eq=('(22)',), arg='eps', **POS),
+              eq=('(22)',), arg='eps', tune=(0.1, 50.0), **POS),
     'lambda1': _f(3.0, 'lambda_1: adaptation gain of theta_hat (24)', '', writable=True,
-                  applies_to=(NN,), eq=('(24)',), arg='lam1', **NONNEG),
+                  applies_to=(NN,), eq=('(24)',), arg='lam1', tune=(0.01, 30.0), **NONNEG),
     'lambda2': _f(10.0, 'lambda_2: adaptation gain of beta_hat (25)', '', writable=True,
-                  applies_to=(NN,), eq=('(25)',), arg='lam2', **NONNEG),
+                  applies_to=(NN,), eq=('(25)',), arg='lam2', tune=(0.1, 100.0), **NONNEG),
     'lambda3': _f(3.0, 'lambda_3: adaptation gain of Theta_hat (26) (not in the paper)', '',
-                  writable=True, applies_to=(NN,), eq=('(26)',), arg='lam3', **NONNEG),
+                  writable=True, applies_to=(NN,), eq=('(26)',), arg='lam3', tune=(0.01, 30.0),
+                  **NONNEG),
     'lambda4': _v(3.0, 'lambda_4i: adaptation gains of Upsilon_hat (27)', '', writable=True,
-                  applies_to=(NN,), eq=('(27)',), arg='lam4', **NONNEG),
+                  applies_to=(NN,), eq=('(27)',), arg='lam4', tune=(0.01, 30.0), **NONNEG),
     'gamma1': _f(0.01, 'gamma_1: leakage of (24)', '', writable=True, applies_to=(NN,),
-                 eq=('(24)',), arg='gam1', **NONNEG),
+                 eq=('(24)',), arg='gam1', tune=(1e-4, 1.0), **NONNEG),
     'gamma2': _f(0.01, 'gamma_2: leakage of (25)', '', writable=True, applies_to=(NN,),
-                 eq=('(25)',), arg='gam2', **NONNEG),
+                 eq=('(25)',), arg='gam2', tune=(1e-4, 1.0), **NONNEG),
     'gamma3': _f(0.01, 'gamma_3: leakage of (26)', '', writable=True, applies_to=(NN,),
-                 eq=('(26)',), arg='gam3', **NONNEG),
+                 eq=('(26)',), arg='gam3', tune=(1e-4, 1.0), **NONNEG),
     'gamma4': _v(0.01, 'gamma_4i: leakage of (27)', '', writable=True, applies_to=(NN,),
-                 eq=('(27)',), arg='gam4', **NONNEG),
+                 eq=('(27)',), arg='gam4', tune=(1e-4, 1.0), **NONNEG),
     'theta_hat0': Param('str|floats', 'nominal', "theta_hat(0) of (24): 'nominal' (datasheet "
                         'a1, a2, a3, d5), a scalar (all) or 4 values', 'm', applies_to=(NN,)),
     'beta_hat0': _f(0.04, 'beta_hat(0) of (25)', '', applies_to=(NN,), **NONNEG),
     'Theta_hat0': _f(0.4, 'Theta_hat(0) of (26): every entry', '', applies_to=(NN,)),
     'Upsilon_hat0': _v(10.0, 'Upsilon_hat(0) of (27): diagonal (scalar or per joint)', '',
-                       applies_to=(NN,), **POS),
+                       applies_to=(NN,), tune=(0.005, 5.0), **POS),
     'rbf.nodes': Param('int', 7, 'RBF centres per input of the network S of (3) in U_i (23)',
                        low=1, high=1000, applies_to=(NN,), eq=('(3)', '(23)')),
     'rbf.span': _f(1.0, 'RBF centres evenly in [-span, span]', '', applies_to=(NN,), **NONNEG),
@@ -219,7 +223,7 @@ CONTROLLER = {
                                              writable=True, applies_to=(NN,), **NONNEG),
     # --- resolved rate
     'K': _v(5.0, 'resolved_rate: task-space gain', '1/s', writable=True, applies_to=(RR,),
-            **POS),
+            tune=(0.5, 100.0), **POS),
     # --- [15], reconstructed (docs/model.md)
     'gamma': _v(REQUIRED, 'wang_observer: task-space gain of (B1)', '', writable=True,
                 applies_to=(WANG,), eq=('(B1)',), arg='gamma', **POS),
@@ -582,7 +586,7 @@ def markdown(names=None) -> str:
         title = (f'Node `{name[5:]}`: its own parameters' if node else
                  f'Scenario section `{name}`')
         out += [f'## {title}', '', '| key | type | default | range | unit | writable | eq. | '
-                'meaning |', '|---|---|---|---|---|---|---|---|']
+                'tune | meaning |', '|---|---|---|---|---|---|---|---|---|']
         for key, spec in table.items():
             dflt = spec.default
             dflt = 'required' if dflt is REQUIRED else 'derived' if dflt is None else \
@@ -593,8 +597,9 @@ def markdown(names=None) -> str:
                               len(spec.applies_to) < 3 else '')
             rng = spec.range_text() if not spec.choices else \
                 ', '.join(f'`{c}`' for c in spec.choices)
+            tune = f'[{spec.tune[0]:g}, {spec.tune[1]:g}]' if spec.tune else ''
             out.append(f'| `{key}` | {spec.type} | {_cell(dflt)} | {_cell(rng)} | '
                        f'{spec.unit} | {"yes" if spec.writable else ""} | '
-                       f'{" ".join(spec.eq)} | {_cell(doc)} |')
+                       f'{" ".join(spec.eq)} | {tune} | {_cell(doc)} |')
         out.append('')
     return '\n'.join(out)

@@ -48,6 +48,9 @@ LAUNCH_ARGUMENTS = {
 #: default SCHED_FIFO priority of the loop's nodes in realtime mode (ros2_control uses 50 for
 #: its control thread; below it, so a real controller manager on the machine wins)
 REALTIME_PRIORITY = 40
+#: how long a launch waits for the robot's protective stop after a loop node died [s]
+#: (the watchdog, 5 s in lockstep, plus the stop ramp, with margin)
+FAULT_GRACE = 10.0
 _RTF = re.compile(r'real-time factor ([0-9.]+)')
 _PROGRESS = re.compile(r'progress: t=([0-9.]+) s')
 _WAITS = re.compile(r'tick 0 waits for: ([^\n]*)')
@@ -203,6 +206,29 @@ def _sim_progress(log: Path) -> tuple[float | None, str]:
     return None, waits[-1] if waits else ''
 
 
+def _await_protective_stop(sim: subprocess.Popen, log: Path, timeout: float) -> bool:
+    """
+    Wait until the sim logs its protective stop (FAULT, brakes engaged) or exits.
+
+    A node of the loop died: a real arm would notice by its watchdog and stop, whatever
+    the host does next, so the launcher lets the robot do that before it stops the robot
+    (the report then gives the robot's fault, not a race between two processes).  Return
+    whether the stop was seen within ``timeout`` [s].
+    """
+    deadline = time.monotonic() + max(0.0, timeout)
+    while time.monotonic() < deadline and sim.poll() is None:
+        try:
+            with open(log, 'rb') as f:
+                f.seek(0, os.SEEK_END)
+                f.seek(max(0, f.tell() - 8192))
+                if T.FAULT_HOLD_TEXT in f.read().decode(errors='replace'):
+                    return True
+        except FileNotFoundError:
+            pass
+        time.sleep(0.05)                               # polling a log file, not discovery
+    return False
+
+
 def _starting(elapsed: float, waits: str) -> str:
     """Return the progress bar's text before tick 0."""
     text = f'starting the nodes ({elapsed:.0f} s'
@@ -321,6 +347,9 @@ def launch(scenario: str = 'ros', overrides: list[str] | None = None, duration: 
         while time.monotonic() < deadline:
             codes = {n: p.poll() for n, p in procs.items()}
             if any(c not in (None, 0) for c in codes.values()):
+                if codes['sim_robot'] is None:         # the robot stops on its own first
+                    _await_protective_stop(procs['sim_robot'], logdir / 'sim_robot.log',
+                                           min(FAULT_GRACE, deadline - time.monotonic()))
                 break                                  # a node failed: stop the others
             if all(codes[n] is not None for n in finishers):
                 break

@@ -257,7 +257,7 @@ class SimRobotNode(PackageNode):
         if self._robot.state is RobotMode.RUNNING:
             self.get_logger().info(text)
         elif self._robot.state is RobotMode.FAULT:
-            self.get_logger().warn(f'{text}: brakes engaged, holding the stop pose')
+            self.get_logger().warn(f'{text}: {T.FAULT_HOLD_TEXT}')
         else:
             self.get_logger().warn(text)
         self._modes.put(mode)                   # published by _mode_writer

@@ -1,0 +1,407 @@
+"""
+Automated tuning of controller gains with Optuna: the objective and constraints of a spec.
+
+.. code-block:: yaml
+
+    scenario: ros
+    set: [run.duration=15]
+    train_seeds: [0, 1, 2, 3]         # the objective's seeds
+    test_seeds: {start: 100, stop: 110}   # held out: the best configuration, never trained on
+    sampler: tpe                      # or cmaes
+    sampler_seed: 0
+    trials: 40
+    params:                           # the gains searched: the schema's tuning range ...
+      controller.varrho0: {}
+      controller.varrho2: [0.05, 2.0] # ... or a narrower [low, high] (log-uniform)
+    objective: steady_max_err         # mean over train_seeds (a scalar of the study rows)
+    constraints:                      # upper bounds on the max over train_seeds
+      peak_cmd: 1.5                   # max|qd_c| for t > 10 ms [rad/s]
+
+Every trial is one batch over the training seeds (:func:`~robot_vib_ctrl.study.engine.run_task`,
+the study's task function).  A diverged training run makes the trial infeasible, as does a
+broken constraint: TPE takes them as Optuna constraints (``Trial.set_constraint``); CMA-ES,
+which has none, sees the objective plus ``PENALTY`` per unit of violation (a divergence
+counts 1).
+
+The trials live in an SQLite file (Optuna's RDB storage): a tuning run resumes from it, and
+several workers (``--workers``, local processes, or Ray tasks with ``--address``) share it.
+With one worker and a ``sampler_seed`` the trials are deterministic, stopped and resumed or
+not (:func:`sampler`); a larger ``trials`` goes on from the stored ones.
+"""
+
+from dataclasses import dataclass
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+import yaml
+
+from ..core.scenario import load_scenario, parse_yaml
+from ..core.schema import TABLES
+from .engine import run_task, SCALARS, start_ray
+from .spec import _seeds, override, resolve_config
+
+TUNE_KEYS = ('scenario', 'set', 'train_seeds', 'test_seeds', 'sampler', 'sampler_seed',
+             'trials', 'params', 'objective', 'constraints')
+SAMPLERS = ('tpe', 'cmaes')
+#: a constraint holds within this relative tolerance (a command limited to 1.5 rad/s may be
+#: 1.5 times (1 + 1e-16))
+TOLERANCE = 1e-9
+#: CMA-ES: objective added per unit of constraint violation (a divergence counts as 1)
+PENALTY = 10.0
+STUDY_NAME = 'robot_vib_ctrl'
+
+
+@dataclass(frozen=True)
+class TuneSpec:
+    """A loaded, validated tuning spec (module docstring)."""
+
+    scenario: str
+    common: list
+    train: list
+    test: list
+    sampler: str
+    sampler_seed: int | None
+    trials: int
+    params: dict          # key -> (low, high)
+    objective: str
+    constraints: dict     # metric -> upper bound
+    raw: dict
+
+
+def load_tune_spec(path: str | Path) -> TuneSpec:
+    """Read and validate a tuning spec; ValueError (one line) or FileNotFoundError."""
+    path = Path(path)
+    try:
+        raw = parse_yaml(path.read_text())
+    except OSError as exc:
+        raise FileNotFoundError(f'cannot read the tuning spec {path}: {exc.strerror}') from None
+    except yaml.YAMLError as exc:
+        raise ValueError(f'{path}: not valid YAML: {exc}') from None
+    if not isinstance(raw, dict):
+        raise ValueError(f'{path}: a tuning spec is a mapping ({", ".join(TUNE_KEYS)})')
+    try:
+        return _build(raw, path.parent)
+    except ValueError as exc:
+        raise ValueError(f'{path}: {exc}') from None
+
+
+def _build(raw: dict, base: Path) -> TuneSpec:
+    unknown = set(raw) - set(TUNE_KEYS)
+    if unknown:
+        raise ValueError(f'unknown keys {sorted(unknown)} (a tuning spec has '
+                         f'{", ".join(TUNE_KEYS)})')
+    name = raw.get('scenario', 'ros')
+    local = base / str(name)
+    scenario = str(local if local.is_file() else resolve_config(str(name)))
+    common = raw.get('set') or []
+    if not isinstance(common, list) or not all(isinstance(s, str) for s in common):
+        raise ValueError('set: a list of section.key=value strings')
+    train = _seeds(raw.get('train_seeds'))
+    test = _seeds(raw.get('test_seeds'))
+    if set(train) & set(test):
+        raise ValueError(f'test_seeds must be held out: {sorted(set(train) & set(test))} are '
+                         'also train_seeds')
+    sampler = raw.get('sampler', 'tpe')
+    if sampler not in SAMPLERS:
+        raise ValueError(f"sampler must be one of {', '.join(SAMPLERS)}, got {sampler!r}")
+    seed = raw.get('sampler_seed')
+    if seed is not None and (not isinstance(seed, int) or seed < 0):
+        raise ValueError(f'sampler_seed must be an integer >= 0, got {seed!r}')
+    trials = raw.get('trials', 20)
+    if not isinstance(trials, int) or trials < 1:
+        raise ValueError(f'trials must be an integer >= 1, got {trials!r}')
+    objective = raw.get('objective', 'steady_max_err')
+    if objective not in SCALARS:
+        raise ValueError(f'objective must be one of {", ".join(SCALARS)}, got {objective!r}')
+    constraints = raw.get('constraints') or {}
+    if not isinstance(constraints, dict) or not all(
+            k in SCALARS and isinstance(v, (int, float)) for k, v in constraints.items()):
+        raise ValueError(f'constraints: a mapping of metric ({", ".join(SCALARS)}): upper '
+                         'bound')
+    params = _params(raw.get('params'))
+    duration = load_scenario(scenario, common)['run'].get('duration', 25.0)
+    steady = {objective, *constraints} & {'steady_max_err', 'mean_sq_err_steady'}
+    if steady and duration < 10.0:
+        raise ValueError(f'{sorted(steady)} are over the last 10 s: run.duration must be >= 10 '
+                         f's, got {duration:g}')
+    try:                                 # the scenario with every gain at a bound must load
+        for corner in ('low', 'high'):
+            load_scenario(scenario, [*common, *(override(k, lo if corner == 'low' else hi)
+                                                for k, (lo, hi) in params.items())])
+    except ValueError as exc:
+        raise ValueError(f'params: {exc}') from None
+    norm = {'scenario': scenario, 'set': common, 'train_seeds': train, 'test_seeds': test,
+            'sampler': sampler, 'sampler_seed': seed, 'trials': trials,
+            'params': {k: list(v) for k, v in params.items()}, 'objective': objective,
+            'constraints': constraints}
+    return TuneSpec(scenario, common, train, test, sampler, seed, trials, params, objective,
+                    {k: float(v) for k, v in constraints.items()}, norm)
+
+
+def _params(raw) -> dict:
+    """``key -> (low, high)``: given, or the schema's tuning range; within the valid range."""
+    if isinstance(raw, list):
+        raw = {k: {} for k in raw}
+    if not isinstance(raw, dict) or not raw:
+        raise ValueError('params: name the gains to tune (a list, or key: [low, high])')
+    out = {}
+    for key, rng in raw.items():
+        section, _, name = key.partition('.')
+        spec = TABLES.get(section, {}).get(name)
+        if section != 'controller' or spec is None:
+            raise ValueError(f'params: {key} is not a controller parameter of the schema')
+        if spec.type not in ('float', 'floats'):
+            raise ValueError(f'params: {key} is not a number')
+        if rng in ({}, None):
+            if not spec.tune:
+                raise ValueError(f'params: {key} has no tuning range in the schema: give '
+                                 '[low, high]')
+            rng = list(spec.tune)
+        if isinstance(rng, dict):
+            rng = [rng.get('low'), rng.get('high')]
+        if (not isinstance(rng, list) or len(rng) != 2
+                or not all(isinstance(v, (int, float)) for v in rng) or not rng[0] < rng[1]):
+            raise ValueError(f'params: {key} needs [low, high] with low < high, got {rng!r}')
+        lo, hi = float(rng[0]), float(rng[1])
+        if lo <= 0:
+            raise ValueError(f'params: {key} is searched log-uniformly: low must be > 0')
+        out[key] = (lo, hi)
+    return out
+
+
+# ------------------------------------------------------------------------------ trials
+
+def evaluate(spec: TuneSpec, values: dict[str, float]) -> dict[str, Any]:
+    """
+    Run the training seeds with the given gains; return the objective and the constraints.
+
+    Returns
+    -------
+    dict
+        ``objective`` (mean over the seeds, NaN if one diverged), ``violations`` (one per
+        constraint, then divergence: <= 0 is satisfied), ``diverged`` and ``rows``.
+
+    """
+    sc = load_scenario(spec.scenario, [*spec.common, *(override(k, v)
+                                                       for k, v in values.items())])
+    sc.pop('_source', None)
+    rows = run_task({'case': 'trial', 'values': values, 'scenario': sc, 'seeds': spec.train})
+    diverged = sum(r['diverged'] for r in rows)
+    ok = [r for r in rows if not r['diverged']]
+    objective = float(np.mean([r[spec.objective] for r in ok])) if not diverged else math.nan
+    violations = [float(max(r[m] for r in ok)) - bound * (1 + TOLERANCE) if ok else 1.0
+                  for m, bound in spec.constraints.items()]
+    violations.append(float(diverged))
+    return {'objective': objective, 'violations': violations, 'diverged': diverged,
+            'rows': rows}
+
+
+def _objective(spec: TuneSpec) -> Callable:
+    def objective(trial) -> float:
+        values = {k: trial.suggest_float(k, lo, hi, log=True)
+                  for k, (lo, hi) in spec.params.items()}
+        res = evaluate(spec, values)
+        trial.set_user_attr('violations', res['violations'])
+        if spec.sampler == 'tpe':
+            for name, v in zip([*spec.constraints, 'diverged'], res['violations'], strict=True):
+                trial.set_constraint(name, v)
+        trial.set_user_attr('diverged', res['diverged'])
+        for m in ('steady_max_err', 'peak_cmd', 'mean_sq_err_steady'):
+            vals = [r[m] for r in res['rows'] if not r['diverged']]
+            trial.set_user_attr(f'mean_{m}', float(np.mean(vals)) if vals else math.nan)
+            trial.set_user_attr(f'max_{m}', float(np.max(vals)) if vals else math.nan)
+        value = res['objective']
+        base = value if np.isfinite(value) else _fallback(res['rows'], spec.objective)
+        if spec.sampler == 'cmaes':          # no constraints in CMA-ES: a penalty
+            return base + PENALTY * sum(max(0.0, v) for v in res['violations'])
+        return base                          # TPE: infeasible by its constraints_func
+    return objective
+
+
+def _fallback(rows, metric) -> float:
+    vals = [r[metric] for r in rows if not r['diverged'] and np.isfinite(r[metric])]
+    return float(np.mean(vals)) if vals else 1.0
+
+
+def sampler(spec: TuneSpec, worker: int = 0):
+    """
+    Return the spec's sampler, reseeded before every trial.
+
+    The seed of a trial's proposal is drawn from (``sampler_seed``, the number of complete
+    trials before it, ``worker``): a proposal depends only on the seed and the trials before
+    it, not on how often the run was stopped and resumed (a sampler's random state is not in
+    the storage, so a resumed sampler with one fixed seed would repeat its first proposals),
+    and workers sharing a storage do not propose the same point.  Without a ``sampler_seed``
+    nothing is seeded.
+    """
+    import optuna
+
+    def make(n_complete: int | None):
+        seed = (None if spec.sampler_seed is None or n_complete is None else
+                int(np.random.SeedSequence([spec.sampler_seed, n_complete, worker])
+                    .generate_state(1)[0]))
+        if spec.sampler == 'tpe':
+            return optuna.samplers.TPESampler(seed=seed)
+        return optuna.samplers.CmaEsSampler(seed=seed)
+
+    class Reseeded(optuna.samplers.BaseSampler):
+        """The spec's Optuna sampler, made anew for each trial (its state is the storage)."""
+
+        def __init__(self):
+            self.inner = make(None)
+
+        def before_trial(self, study, trial):
+            self.inner = make(_complete(study))
+            self.inner.before_trial(study, trial)
+
+        def infer_relative_search_space(self, study, trial):
+            return self.inner.infer_relative_search_space(study, trial)
+
+        def sample_relative(self, study, trial, search_space):
+            return self.inner.sample_relative(study, trial, search_space)
+
+        def sample_independent(self, study, trial, param_name, param_distribution):
+            return self.inner.sample_independent(study, trial, param_name,
+                                                 param_distribution)
+
+        def after_trial(self, study, trial, state, values):
+            self.inner.after_trial(study, trial, state, values)
+
+        def reseed_rng(self):
+            self.inner.reseed_rng()
+
+    return Reseeded()
+
+
+def _complete(study) -> int:
+    import optuna
+    return len(study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,)))
+
+
+def open_study(spec: TuneSpec, storage_path: Path, worker: int = 0):
+    """Create or load the Optuna study of a spec in its SQLite file."""
+    import optuna
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    storage = optuna.storages.RDBStorage(f'sqlite:///{storage_path}',
+                                         engine_kwargs={'connect_args': {'timeout': 60}})
+    study = optuna.create_study(storage=storage, sampler=sampler(spec, worker),
+                                study_name=STUDY_NAME, direction='minimize',
+                                load_if_exists=True)
+    # the trials count is not part of what was tuned: a larger one goes on from there
+    key = {k: v for k, v in spec.raw.items() if k != 'trials'}
+    old = study.user_attrs.get('spec')
+    if old is not None and {k: v for k, v in old.items() if k != 'trials'} != key:
+        raise ValueError(f'{storage_path} holds trials of another tuning spec: give a new '
+                         '--out, or delete it')
+    study.set_user_attr('spec', spec.raw)
+    return study
+
+
+def run_trials(spec_raw: dict, base: str, storage_path: str, worker: int) -> int:
+    """
+    Run trials on the shared storage until it holds the spec's count complete (a worker).
+
+    Return how many this worker ran.  Workers that start their last trials together can
+    end one or two above the count; no trial is lost or repeated.
+    """
+    spec = _build(spec_raw, Path(base))
+    study = open_study(spec, Path(storage_path), worker)
+    ran = 0
+    while _complete(study) < spec.trials:
+        study.optimize(_objective(spec), n_trials=1)
+        ran += 1
+    return ran
+
+
+def tune(spec: TuneSpec, out: Path, *, workers: int = 1, address: str | None = None,
+         progress: Callable[[int, int], None] | None = None):
+    """
+    Run the trials still missing from ``out/tune.sqlite`` (resume), then return the study.
+
+    One worker runs in this process (deterministic with a ``sampler_seed``); more run as
+    local processes, or as Ray tasks with ``address``, all on the same storage (the order
+    in which parallel trials end is the machine's, so they are not deterministic).
+    ``progress(complete, trials)`` is called after each trial.
+    """
+    out.mkdir(parents=True, exist_ok=True)
+    storage = out / 'tune.sqlite'
+    study = open_study(spec, storage)
+
+    def report(*_):
+        if progress:
+            progress(_complete(study), spec.trials)
+    report()
+    if _complete(study) >= spec.trials:
+        return study
+    if workers <= 1 and address is None:
+        while _complete(study) < spec.trials:    # a failed trial is not counted: another runs
+            study.optimize(_objective(spec), n_trials=spec.trials - _complete(study),
+                           callbacks=[report])
+        return study
+    args = [(spec.raw, os.getcwd(), str(storage), w) for w in range(workers)]
+    if address is None:
+        from concurrent.futures import ProcessPoolExecutor, wait
+        import multiprocessing
+        with ProcessPoolExecutor(workers,
+                                 mp_context=multiprocessing.get_context('spawn')) as pool:
+            pending = {pool.submit(run_trials, *a) for a in args}
+            while pending:
+                finished, pending = wait(pending, timeout=1.0)
+                for f in finished:
+                    f.result()                     # a worker's error is the run's
+                report()
+    else:
+        start_ray(address, workers)
+        import ray
+        remote = ray.remote(num_cpus=1, max_retries=0)(run_trials)
+        pending = [remote.remote(*a) for a in args]
+        while pending:
+            finished, pending = ray.wait(pending, timeout=1.0)
+            ray.get(finished)
+            report()
+    return open_study(spec, storage)
+
+
+# ------------------------------------------------------------------------------ results
+
+def feasible(trial) -> bool:
+    """Tell whether a finished trial met every constraint and had no divergence."""
+    return (trial.value is not None and trial.state.name == 'COMPLETE'
+            and max(trial.user_attrs.get('violations', [1.0])) <= 0)
+
+
+def best_trial(study):
+    """Return the feasible trial with the lowest objective (None if none is feasible)."""
+    ok = [t for t in study.trials if feasible(t) and np.isfinite(t.value)]
+    return min(ok, key=lambda t: (t.value, t.number)) if ok else None
+
+
+def pareto(study) -> list:
+    """Return the trials without divergence not dominated in (steady error, peak command)."""
+    pts = [t for t in study.trials if t.state.name == 'COMPLETE'
+           and not t.user_attrs.get('diverged', 1)
+           and np.isfinite(t.user_attrs.get('mean_steady_max_err', math.nan))]
+    front = []
+    for t in pts:
+        a = (t.user_attrs['mean_steady_max_err'], t.user_attrs['max_peak_cmd'])
+        if not any((u.user_attrs['mean_steady_max_err'] <= a[0]
+                    and u.user_attrs['max_peak_cmd'] <= a[1]
+                    and (u.user_attrs['mean_steady_max_err'], u.user_attrs['max_peak_cmd']) != a)
+                   for u in pts):
+            front.append(t)
+    return sorted(front, key=lambda t: t.user_attrs['mean_steady_max_err'])
+
+
+def best_scenario(spec: TuneSpec, values: dict[str, float]) -> str:
+    """Return the scenario YAML (``node: ros__parameters:``) of the given gains."""
+    sc = load_scenario(spec.scenario, [*spec.common, *(override(k, v) for k, v in values.items())])
+    sc.pop('_source', None)
+    doc = {section: {'ros__parameters': sc[section]} for section in
+           ('sim_robot', 'controller', 'reference', 'run')}
+    head = (f'# tuned by robot_vib_ctrl tune: {json.dumps(values)}\n'
+            f'# objective {spec.objective} over train_seeds {spec.train}\n')
+    return head + yaml.safe_dump(doc, sort_keys=False)
