@@ -15,29 +15,28 @@ from pathlib import Path
 import sys
 import time
 
-from .progress import progress_bar
+from .progress import count_bar, progress_bar
+
+
+def _int_at_least(low: int, text: str) -> int:
+    """Return ``text`` as an integer >= ``low``; argparse's error otherwise."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'must be an integer >= {low}, got {text!r}') from None
+    if value < low:
+        raise argparse.ArgumentTypeError(f'must be an integer >= {low}, got {value}')
+    return value
 
 
 def seed(text: str) -> int:
     """Argparse type of ``--seed``: an integer >= 0 (numpy's SeedSequence takes no other)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'must be an integer >= 0, got {text!r}') from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f'must be an integer >= 0, got {value}')
-    return value
+    return _int_at_least(0, text)
 
 
 def positive_int(text: str) -> int:
     """Argparse type: an integer >= 1."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'must be an integer >= 1, got {text!r}') from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f'must be an integer >= 1, got {value}')
-    return value
+    return _int_at_least(1, text)
 
 
 def cmd_run(args) -> int:
@@ -108,8 +107,6 @@ def cmd_urdf(args) -> int:
 
 def cmd_study(args) -> int:
     """Run (or resume) a study: rows to Parquet, the summary printed and written, figures."""
-    from tqdm import tqdm
-
     from .study.engine import run_study
     from .study.spec import load_spec
     spec = load_spec(args.spec)                       # a bad spec: before anything is made
@@ -117,19 +114,9 @@ def cmd_study(args) -> int:
     total = len(spec.cases) * len(spec.seeds)
     print(f'study {args.spec}: {len(spec.cases)} cases x {len(spec.seeds)} seeds = {total} '
           f'runs -> {out}', file=sys.stderr)
-    bar = None if args.quiet else tqdm(total=total, unit='run', file=sys.stderr,
-                                       dynamic_ncols=True, desc='study')
-
-    def progress(done: int, _total: int) -> None:
-        if bar is not None:
-            bar.n = done
-            bar.refresh()
-    try:
+    with count_bar(total, 'run', 'study', args.quiet) as progress:
         rows = run_study(spec, out, address=args.address, workers=args.workers,
                          chunk=args.chunk, progress=progress)
-    finally:
-        if bar is not None:
-            bar.close()
     from .analysis.study_plots import write_study_report
     from .study.summary import markdown
     summary = write_study_report(rows, spec, out, figures=not args.no_figures)
@@ -140,8 +127,6 @@ def cmd_study(args) -> int:
 
 def cmd_tune(args) -> int:
     """Tune controller gains with Optuna; write the best scenario, the Pareto front, held-out."""
-    from tqdm import tqdm
-
     from .analysis.study_plots import pareto_figure, plt
     from .core.scenario import load_scenario
     from .study.engine import run_local, run_ray, study_record, tasks_of
@@ -152,19 +137,9 @@ def cmd_tune(args) -> int:
     out = Path(args.out or Path('tuning') / Path(args.spec).stem)
     print(f'tune {args.spec}: {len(spec.params)} gains, {spec.trials} trials x '
           f'{len(spec.train)} training seeds ({spec.sampler}) -> {out}', file=sys.stderr)
-    bar = None if args.quiet else tqdm(total=spec.trials, unit='trial', file=sys.stderr,
-                                       dynamic_ncols=True, desc='tune')
-
-    def progress(done: int, _total: int) -> None:
-        if bar is not None:
-            bar.n = done
-            bar.refresh()
-    try:
+    with count_bar(spec.trials, 'trial', 'tune', args.quiet) as progress:
         study = tune(spec, out, workers=args.workers or 1, address=args.address,
                      progress=progress)
-    finally:
-        if bar is not None:
-            bar.close()
     trials = [t for t in study.trials if t.state.name == 'COMPLETE']
     best = best_trial(study)
     front = pareto(study)

@@ -2,9 +2,10 @@
 Progress bars of long runs, offline and over ROS.
 
 A tqdm bar of simulated time with the rate in real-time units, counted from the first update
-(start-up is not counted).
+(start-up is not counted), and a bar of work items (runs, trials) with its ETA.
 """
 
+from contextlib import contextmanager
 import sys
 import time
 
@@ -42,3 +43,25 @@ def progress_bar(desc: str):
             bar.set_description_str(f'{desc}: {text}')
     update.status = status
     return bar, update
+
+
+@contextmanager
+def count_bar(total: int, unit: str, desc: str, quiet: bool = False):
+    """
+    Yield ``update(done, total)``, a bar of work items with its ETA (nothing if ``quiet``).
+
+    The bar is closed when the block ends, by an error too.
+    """
+    bar = None if quiet else tqdm(total=total, unit=unit, file=sys.stderr,
+                                  dynamic_ncols=True, desc=desc)
+
+    def update(done: int, total_now: int) -> None:
+        if bar is not None:
+            bar.total = max(total_now, done)
+            bar.n = done
+            bar.refresh()
+    try:
+        yield update
+    finally:
+        if bar is not None:
+            bar.close()

@@ -203,3 +203,27 @@ def test_an_unreadable_spec_is_one_line(tmp_path):
     p = cli('study', str(tmp_path / 'missing.yaml'), cwd=tmp_path)
     assert p.returncode == 2 and 'cannot read the study spec' in p.stderr, p.stderr
     assert 'Traceback' not in p.stderr
+
+
+def test_figures_draw_a_case_without_the_swept_key_as_a_reference(tmp_path):
+    from robot_vib_ctrl.analysis.study_plots import metric_vs_parameter, plt, study_figures
+    rng = np.random.default_rng(0)
+    rows = []
+    for case, ctrl, value in [('a', 'adaptive_nn', 0.1), ('b', 'adaptive_nn', 1.0),
+                              ('rr', 'resolved_rate', None)]:
+        for seed in range(5):
+            row = {'case': case, 'seed': seed, 'controller': ctrl, 'diverged': False,
+                   **{m: float(rng.uniform(1, 2)) for m in SCALARS}}
+            if value is not None:
+                row['case.controller.varrho2'] = json.dumps(value)
+            if ctrl == 'resolved_rate':
+                row['case.controller.type'] = json.dumps(ctrl)
+            rows.append(row)
+    swept = ['controller.varrho2', 'controller.type']
+    made = {p.name for p in study_figures(rows, ['a', 'b', 'rr'], swept, tmp_path)}
+    assert {'steady_max_err_vs_controller_varrho2.png', 'controllers.png'} <= made
+    fig = metric_vs_parameter(rows, 'controller.varrho2', ['controller.type'], 'steady_max_err')
+    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    plt.close(fig)
+    assert labels == ['controller.type=adaptive_nn',
+                      'rr (does not set controller.varrho2)'], labels

@@ -25,7 +25,13 @@ CONTROLLER = 'controller.type'
 
 def _value(row: dict, key: str):
     raw = row.get(f'case.{key}')
+    if raw is None and key == CONTROLLER:
+        return row.get('controller')          # the scenario's, where the case leaves it
     return None if raw is None else json.loads(raw)
+
+
+def _number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
 def _finite(rows, metric):
@@ -37,23 +43,32 @@ def metric_vs_parameter(rows: list[dict[str, Any]], key: str, others: list[str],
     """
     Draw the mean of ``metric`` against the swept ``key``, with its 95 % interval as a band.
 
-    One line per combination of the ``others`` swept keys (e.g. each controller type).
+    One line per combination of the ``others`` swept keys (e.g. each controller type); a case
+    that does not set ``key`` (a baseline) is a horizontal line with its band.
     """
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     groups: dict = {}
-    for r in rows:
+    swept = [r for r in rows if _number(_value(r, key))]
+    for r in swept:
         groups.setdefault(tuple(json.dumps(_value(r, k)) for k in others), []).append(r)
     for label, grp in groups.items():
         xs = sorted({_value(r, key) for r in grp}, key=float)
         d = [describe(_finite([r for r in grp if _value(r, key) == x], metric)) for x in xs]
         mean = np.array([s['mean'] for s in d])
         lo, hi = np.array([s['ci95'][0] for s in d]), np.array([s['ci95'][1] for s in d])
-        name = ', '.join(f'{k}={json.loads(v)}' for k, v in zip(others, label, strict=True))
+        name = ', '.join(f'{k}={json.loads(v)}' for k, v in zip(others, label, strict=True)
+                         if json.loads(v) is not None)
         line, = ax.plot(xs, mean, 'o-', label=name or 'mean')
         ax.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.25, lw=0)
+    span = [min(_value(r, key) for r in swept), max(_value(r, key) for r in swept)]
+    for case in dict.fromkeys(r['case'] for r in rows if not _number(_value(r, key))):
+        d = describe(_finite([r for r in rows if r['case'] == case], metric))
+        line, = ax.plot(span, [d['mean']] * 2, '--', label=f'{case} (does not set {key})')
+        ax.fill_between(span, *([v] * 2 for v in d['ci95']), color=line.get_color(),
+                        alpha=0.15, lw=0)
     ax.set_xlabel(key)
     ax.set_ylabel(f'{metric}\n{SCALARS[metric]}', fontsize=8)
-    if all(float(_value(r, key)) > 0 for r in rows):
+    if span[0] > 0:
         ax.set_xscale('log')
     ax.set_title(f'{metric} vs {key}: mean and 95 % interval over seeds', fontsize=9)
     ax.grid(True, alpha=0.3)
@@ -125,9 +140,9 @@ def study_figures(rows: list[dict[str, Any]], case_ids: list[str], swept: list[s
         plt.close(fig)
         made.append(out / name)
 
-    numeric = [k for k in swept
-               if all(isinstance(_value(r, k), (int, float)) and not isinstance(
-                   _value(r, k), bool) for r in rows)]
+    numeric = [k for k in swept          # a numeric sweep (cases without it: references)
+               if len({_value(r, k) for r in rows if _number(_value(r, k))}) >= 2
+               and all(_number(_value(r, k)) or _value(r, k) is None for r in rows)]
     shown = [m for m in SHOWN if _finite(rows, m)]          # (steady metrics need 10 s runs)
     for key in numeric:
         others = [k for k in swept if k != key]
@@ -136,7 +151,7 @@ def study_figures(rows: list[dict[str, Any]], case_ids: list[str], swept: list[s
                  f'{metric}_vs_{key.replace(".", "_")}.png')
     for metric in shown:
         save(box_per_case(rows, case_ids, metric), f'box_{metric}.png')
-    if CONTROLLER in swept and shown:
+    if len({r['controller'] for r in rows}) > 1 and shown:
         save(controllers_side_by_side(rows), 'controllers.png')
     return made
 

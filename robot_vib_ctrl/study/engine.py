@@ -106,6 +106,7 @@ def run_task(task: dict) -> list[dict[str, Any]]:
     rows = []
     for b, seed in enumerate(task['seeds']):
         row = {'case': task['case'], 'seed': int(seed),
+               'controller': task['scenario']['controller']['type'],
                'diverged': res.diverged[b] is not None,
                't_diverged': np.nan if res.t_diverged[b] is None else float(res.t_diverged[b]),
                'divergence': res.diverged[b] or '', 'run_alone': bool(res.single[b]),

@@ -134,31 +134,61 @@ def load_spec(path: str | Path) -> StudySpec:
     StudySpec
 
     """
+    return read_spec(path, 'study spec', SPEC_KEYS, _build)
+
+
+def read_spec(path: str | Path, kind: str, keys, build):
+    """
+    Read a YAML spec file and build it; every error is one line naming the file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The spec file.
+    kind : str
+        What it is, for the messages ('study spec', 'tuning spec').
+    keys : sequence of str
+        Its top-level keys (any other is an error).
+    build : callable
+        ``build(raw, directory of the file)``: the spec; raises ValueError.
+
+    Returns
+    -------
+    The built spec.
+
+    """
     path = Path(path)
     try:
         raw = parse_yaml(path.read_text())
     except OSError as exc:
-        raise FileNotFoundError(f'cannot read the study spec {path}: {exc.strerror}') from None
+        raise FileNotFoundError(f'cannot read the {kind} {path}: {exc.strerror}') from None
     except yaml.YAMLError as exc:
         raise ValueError(f'{path}: not valid YAML: {exc}') from None
     if not isinstance(raw, dict):
-        raise ValueError(f'{path}: a study spec is a mapping ({", ".join(SPEC_KEYS)})')
+        raise ValueError(f'{path}: a {kind} is a mapping ({", ".join(keys)})')
     try:
-        return _build(raw, path.parent)
+        unknown = set(raw) - set(keys)
+        if unknown:
+            raise ValueError(f'unknown keys {sorted(unknown)} (a {kind} has '
+                             f'{", ".join(keys)})')
+        return build(raw, path.parent)
     except ValueError as exc:
         raise ValueError(f'{path}: {exc}') from None
 
 
-def _build(raw: dict, base: Path) -> StudySpec:
-    unknown = set(raw) - set(SPEC_KEYS)
-    if unknown:
-        raise ValueError(f'unknown keys {sorted(unknown)} (a spec has {", ".join(SPEC_KEYS)})')
+def scenario_and_common(raw: dict, base: Path) -> tuple[str, list]:
+    """Return a spec's scenario file (a shipped name or a file beside the spec) and ``set``."""
     name = raw.get('scenario', 'ros')
     local = base / str(name)
     scenario = str(local if local.is_file() else resolve_config(str(name)))
     common = raw.get('set') or []
     if not isinstance(common, list) or not all(isinstance(s, str) for s in common):
         raise ValueError('set: a list of section.key=value strings')
+    return scenario, common
+
+
+def _build(raw: dict, base: Path) -> StudySpec:
+    scenario, common = scenario_and_common(raw, base)
     seeds = _seeds(raw.get('seeds'))
     grid = _mapping(raw.get('grid'), 'grid')
     for key, values in grid.items():

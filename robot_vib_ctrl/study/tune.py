@@ -39,10 +39,10 @@ from typing import Any, Callable
 import numpy as np
 import yaml
 
-from ..core.scenario import load_scenario, parse_yaml
+from ..core.scenario import load_scenario
 from ..core.schema import TABLES
 from .engine import run_task, SCALARS, start_ray
-from .spec import _seeds, override, resolve_config
+from .spec import _seeds, override, read_spec, scenario_and_common
 
 TUNE_KEYS = ('scenario', 'set', 'train_seeds', 'test_seeds', 'sampler', 'sampler_seed',
              'trials', 'params', 'objective', 'constraints')
@@ -74,32 +74,11 @@ class TuneSpec:
 
 def load_tune_spec(path: str | Path) -> TuneSpec:
     """Read and validate a tuning spec; ValueError (one line) or FileNotFoundError."""
-    path = Path(path)
-    try:
-        raw = parse_yaml(path.read_text())
-    except OSError as exc:
-        raise FileNotFoundError(f'cannot read the tuning spec {path}: {exc.strerror}') from None
-    except yaml.YAMLError as exc:
-        raise ValueError(f'{path}: not valid YAML: {exc}') from None
-    if not isinstance(raw, dict):
-        raise ValueError(f'{path}: a tuning spec is a mapping ({", ".join(TUNE_KEYS)})')
-    try:
-        return _build(raw, path.parent)
-    except ValueError as exc:
-        raise ValueError(f'{path}: {exc}') from None
+    return read_spec(path, 'tuning spec', TUNE_KEYS, _build)
 
 
 def _build(raw: dict, base: Path) -> TuneSpec:
-    unknown = set(raw) - set(TUNE_KEYS)
-    if unknown:
-        raise ValueError(f'unknown keys {sorted(unknown)} (a tuning spec has '
-                         f'{", ".join(TUNE_KEYS)})')
-    name = raw.get('scenario', 'ros')
-    local = base / str(name)
-    scenario = str(local if local.is_file() else resolve_config(str(name)))
-    common = raw.get('set') or []
-    if not isinstance(common, list) or not all(isinstance(s, str) for s in common):
-        raise ValueError('set: a list of section.key=value strings')
+    scenario, common = scenario_and_common(raw, base)
     train = _seeds(raw.get('train_seeds'))
     test = _seeds(raw.get('test_seeds'))
     if set(train) & set(test):
