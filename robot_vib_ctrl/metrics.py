@@ -34,16 +34,23 @@ class TrackingFold:
         Number of runs R.
     n : int
         Number of joints.
+    command_limit : float
+        The controller's command limit [rad/s] (0: none): the samples at it are counted.
 
     """
 
-    def __init__(self, t_end: float, rows: int, n: int):
+    def __init__(self, t_end: float, rows: int, n: int, command_limit: float = 0.0):
         self.t_end, self.rows = float(t_end), rows
+        self.limit = float(command_limit)
+        self.limited = np.zeros(rows, int)        # samples with max_i |qd_ci| at the limit
+        self.limited_until = np.full(rows, np.nan)   # the last of them [s]
+        self.t0 = None
         self.steady_from = self.t_end - STEADY_S
         self.long_enough = self.t_end >= STEADY_S
         neg = lambda *s: np.full(s, -np.inf)  # noqa: E731
         self.err_tr, self.err_st = neg(rows, 3), neg(rows, 3)
         self.cmd, self.cmd10, self.cmd_step = neg(rows, n), neg(rows, n), neg(rows, n)
+        self.cmd_st = neg(rows, n)
         self.sq_area = np.zeros(rows)             # trapezoid sum of |x~|^2 over the window
         self.sq_first: FloatArray | None = None   # |x~|^2 of the window's first sample
         self.t_first = self.t_last = None         # window's first sample, last sample [s]
@@ -69,9 +76,17 @@ class TrackingFold:
         t = np.asarray(t, dtype=float)
         if not len(t):
             return
+        if self.t0 is None:
+            self.t0 = float(t[0])
         self.samples += len(t)
         self.t_last = float(t[-1])
         err, cmd = np.abs(x_tilde), np.abs(qd_c)
+        if self.limit > 0:
+            at = cmd.max(axis=-1) >= self.limit * (1.0 - 1e-9)          # (K, R)
+            self.limited += at.sum(axis=0)
+            last = np.where(at.any(axis=0), t[len(t) - 1 - np.argmax(at[::-1], axis=0)],
+                            np.nan)
+            self.limited_until = np.where(np.isnan(last), self.limited_until, last)
         _fold_max(self.err_tr, err, t <= TRANSIENT_S)
         _fold_max(self.cmd, cmd, np.ones(len(t), bool))
         _fold_max(self.cmd10, cmd, t >= SKIP_S)
@@ -84,6 +99,7 @@ class TrackingFold:
         if not np.any(sel):
             return
         _fold_max(self.err_st, err, sel)
+        _fold_max(self.cmd_st, cmd, sel)
         ts, sq = t[sel], np.sum(x_tilde[sel] ** 2, axis=-1)
         if self.t_first is None:
             self.t_first, self.sq_first = float(ts[0]), sq[0].copy()
@@ -110,7 +126,17 @@ class TrackingFold:
             'mean_sq_err_steady': mean_sq if self.long_enough else None,
             'max_cmd': nan(self.cmd[row]),
             'max_cmd_after_10ms': nan(self.cmd10[row]),
+            'max_cmd_steady': nan(self.cmd_st[row]) if self.long_enough else None,
+            'cmd_limited_s': (float(self.limited[row] * self.sample_period)
+                              if self.limit > 0 else None),
+            'cmd_limited_until': (float(self.limited_until[row])
+                                  if self.limit > 0 else None),
         }
+
+    @property
+    def sample_period(self) -> float:
+        """Mean spacing of the samples added [s] (0 below two samples)."""
+        return ((self.t_last - self.t0) / (self.samples - 1)) if self.samples > 1 else 0.0
 
 
 def _fold_max(acc: FloatArray, v: FloatArray, sel) -> None:
@@ -119,7 +145,8 @@ def _fold_max(acc: FloatArray, v: FloatArray, sel) -> None:
         np.maximum(acc, v[sel].max(axis=0), out=acc)
 
 
-def tracking_metrics(t: FloatArray, x_tilde: FloatArray, qd_c: FloatArray) -> dict[str, Any]:
+def tracking_metrics(t: FloatArray, x_tilde: FloatArray, qd_c: FloatArray,
+                     command_limit: float = 0.0) -> dict[str, Any]:
     """
     Tracking and effort metrics of Sec. V.1.
 
@@ -131,20 +158,25 @@ def tracking_metrics(t: FloatArray, x_tilde: FloatArray, qd_c: FloatArray) -> di
         Task-space error x - x_des [m].
     qd_c : ndarray, shape (N, n)
         Velocity commands [rad/s].
+    command_limit : float
+        The controller's command limit [rad/s] (0: none).
 
     Returns
     -------
     dict
         ``max_err_transient`` (t <= 2 s, per axis), ``max_err_steady`` (last 10 s, per axis),
         ``mean_sq_err_steady`` (E|x~|^2 over the last 10 s, trapezoidal time average),
-        ``max_cmd``, ``max_cmd_after_10ms`` (per joint), ``duration``.  Vectors as lists
-        (NaN where no sample falls in the window).  The two steady metrics are None for a run
-        shorter than 10 s (they would be the whole run's).
+        ``max_cmd``, ``max_cmd_after_10ms``, ``max_cmd_steady`` (last 10 s; per joint),
+        ``duration``; with a command limit, ``cmd_limited_s`` (how long max_i |qd_ci| was at
+        it: samples at it x the sample spacing) and ``cmd_limited_until`` (the last such
+        sample, NaN if none; else both None).  Vectors as lists (NaN where no sample falls in
+        the window).  The steady metrics are None for a run shorter than 10 s (they would be
+        the whole run's).
 
     """
     t = np.asarray(t, dtype=float)
     qd_c = np.asarray(qd_c, dtype=float)
-    fold = TrackingFold(float(t[-1]) if len(t) else 0.0, 1, qd_c.shape[-1])
+    fold = TrackingFold(float(t[-1]) if len(t) else 0.0, 1, qd_c.shape[-1], command_limit)
     fold.add(t, np.asarray(x_tilde, dtype=float)[:, None], qd_c[:, None])
     return fold.result()
 
@@ -163,7 +195,13 @@ def format_metrics(m: dict[str, Any]) -> str:
         f"E|x~|^2, last 10 s            {short if sq is None else f'{sq:.3e} m^2'}",
         f"max |qd_ci|                   {vec(m['max_cmd'], 'rad/s')}",
         f"max |qd_ci|, t > 10 ms        {vec(m['max_cmd_after_10ms'], 'rad/s')}",
+        f"max |qd_ci|, last 10 s        {vec(m.get('max_cmd_steady'), 'rad/s')}",
     ]
+    if m.get('cmd_limited_s') is not None:
+        until = m['cmd_limited_until']
+        lines.append(f"at the command limit          {m['cmd_limited_s']:.3f} s"
+                     + ('' if until is None or not np.isfinite(until)
+                        else f' (the last time at t = {until:.3f} s)'))
     for key in ('mode', 'physics_rate', 'control_rate', 'delay_periods', 'seed'):
         if key in m:
             lines.append(f'{key:<30}{m[key]}')

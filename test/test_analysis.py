@@ -99,6 +99,20 @@ def test_tracking_metrics_direct():
     assert m['mean_sq_err_steady'] == pytest.approx(1e-4)
 
 
+def test_time_at_the_command_limit_and_steady_commands():
+    t = np.linspace(0, 20, 2001)                          # 0.01 s spacing
+    cmd = np.column_stack([np.where(t < 1.2, 1.1, 0.3), np.where(t > 15, -0.5, 0.1)])
+    cmd[50, 0] = 1.1 * (1 - 1e-6)                         # not at the limit
+    m = tracking_metrics(t, np.zeros((len(t), 3)), cmd, command_limit=1.1)
+    assert m['cmd_limited_s'] == pytest.approx(0.01 * 119, rel=1e-12)
+    assert m['cmd_limited_until'] == pytest.approx(1.19)
+    assert m['max_cmd_steady'] == [0.3, 0.5]
+    free = tracking_metrics(t, np.zeros((len(t), 3)), cmd)
+    assert free['cmd_limited_s'] is None and free['cmd_limited_until'] is None
+    never = tracking_metrics(t, np.zeros((len(t), 3)), 0.5 * cmd, command_limit=1.1)
+    assert never['cmd_limited_s'] == 0 and np.isnan(never['cmd_limited_until'])
+
+
 def test_figures_have_the_expected_content(tmp_path):
     a = load_run(synthetic_run(tmp_path / 'a', varrho2=0.01))
     b = load_run(synthetic_run(tmp_path / 'b', varrho2=1.0))

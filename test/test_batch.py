@@ -98,3 +98,39 @@ def test_bad_batches_are_one_clear_error(args, message):
 def test_the_continuous_mode_is_not_batched():
     with pytest.raises(ValueError, match='sampled mode'):
         simulate_batch(load_scenario('paper', ['run.duration=0.01']), [0])
+
+
+def test_the_continuous_mode_runs_seed_by_seed_with_the_same_record():
+    from robot_vib_ctrl.core.batch import simulate_rows
+    sc = load_scenario('paper', ['run.duration=0.3'])
+    rows = simulate_rows(sc, [1, 2], keep=('x_tilde', 'q'))
+    for b, seed in enumerate([1, 2]):
+        single = simulate(sc, seed=seed)
+        same_metrics(rows.metrics[b], run_metrics(single), tol=0)
+        np.testing.assert_array_equal(rows.kept['x_tilde'][b], single.x_tilde)
+        np.testing.assert_array_equal(rows.kept['q'][b], single.q)
+    np.testing.assert_array_equal(rows.kept['t'], single.t)
+    assert rows.diverged == [None, None]
+    sampled = load_scenario('ros', ['run.duration=0.3'])
+    assert simulate_rows(sampled, [1]).single == [False]           # the batch
+
+
+def test_a_row_a_strict_limit_stops_keeps_the_single_runs_signals():
+    sc = load_scenario('ros', ['sim_robot.limits.velocity=1.0', 'sim_robot.limits.policy=strict',
+                               'run.duration=0.5'])
+    batch = simulate_batch(sc, [1], keep=('x_tilde', 'qd_c'))
+    single = simulate(sc, seed=1)
+    assert batch.single == [True]
+    np.testing.assert_array_equal(batch.kept['x_tilde'][0], single.x_tilde)
+    np.testing.assert_array_equal(batch.kept['qd_c'][0], single.qd_c)
+
+
+def test_hidden_joint_friction_acts_and_a_row_is_still_the_single_run():
+    friction = ['sim_robot.friction.viscous=[2, 2, 1, 0.2, 0.2]',
+                'sim_robot.friction.coulomb=[1.5, 1.5, 1, 0.2, 0.2]', 'run.duration=3']
+    sc = load_scenario('ros', friction)
+    batch = simulate_batch(sc, [2], keep=('x_tilde',))
+    single = simulate(sc, seed=2)
+    assert np.abs(batch.kept['x_tilde'][0] - single.x_tilde).max() <= 1e-9
+    free = simulate(load_scenario('ros', ['run.duration=3']), seed=2)
+    assert np.abs(free.x_tilde - single.x_tilde).max() > 1e-4          # it changes the motion

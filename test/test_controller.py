@@ -70,6 +70,35 @@ def test_locked_joint_gets_zero_and_command_finite(setup):
                              ('Upsilon_hat', 25)]
 
 
+def test_the_null_space_term_moves_only_the_redundant_posture(rng):
+    J = rng.normal(size=(3, 5))
+    J[:, 4] = 0.0                                              # a locked joint's column
+    Jp = A.pinv(J, 0.0)
+    q, centre, active = rng.normal(size=5), rng.normal(size=5), np.array([1, 1, 1, 1, 0.0])
+    v = A.null_space_velocity(J, Jp, q, centre, 2.0, active)
+    assert np.abs(J @ v).max() < 1e-12                         # no task-space velocity
+    assert v[4] == 0.0 and np.abs(v).max() > 0.1
+    g = 2.0 * (centre - q) * active                            # the pull, projected:
+    assert v @ v == pytest.approx(v @ g)                       # v = P g, P an orthogonal
+    assert v @ g > 0                                           # projector: towards q_0
+    assert np.all(A.null_space_velocity(J, Jp, centre, centre, 2.0, active) == 0)
+
+
+def test_the_null_space_term_is_off_by_default_and_needs_its_posture():
+    on = ['controller.null_space.gain=2', 'controller.null_space.centre=[0.6, 0.4, 0.2, 0, 0]']
+    sc = load_scenario('ros', on)
+    ctrl = make_controller(sc['controller'])
+    off = make_controller(load_scenario('ros')['controller'])
+    q, qd = np.array([0.1, 0.5, 0.3, 0.4, 0.0]), np.zeros(5)
+    x, x_des, xd_des = np.array([0.3, 0.2, 0.4]), np.array([0.31, 0.2, 0.4]), np.zeros(3)
+    c = ctrl.initial_state()
+    a = ctrl.evaluate(q, qd, x, x_des, xd_des, c)
+    b = off.evaluate(q, qd, x, x_des, xd_des, c)
+    assert off.P.null_gain == 0 and not np.allclose(a.qd_r, b.qd_r)
+    with pytest.raises(ValueError, match='null_space.centre is required'):
+        make_controller(load_scenario('ros', on[:1])['controller'])
+
+
 def test_initial_estimates_are_the_papers(setup):
     _, ctrl, _ = setup
     th, b, Th, U = ctrl.unpack(ctrl.initial_state())

@@ -227,3 +227,23 @@ def test_figures_draw_a_case_without_the_swept_key_as_a_reference(tmp_path):
     plt.close(fig)
     assert labels == ['controller.type=adaptive_nn',
                       'rr (does not set controller.varrho2)'], labels
+
+
+def test_a_study_keeps_error_series_and_draws_their_bands(tmp_path):
+    from robot_vib_ctrl.analysis.study_plots import series_bands
+    from robot_vib_ctrl.core.closed_loop import simulate
+    spec = load_spec(write(tmp_path / 's.yaml', SPEC.replace('seeds: [3, 4]', 'seeds: [3, 4]\n'
+                                                            'series: 100')))
+    assert spec.series == 100 and spec.fingerprint != load_spec(
+        write(tmp_path / 'plain.yaml', SPEC)).fingerprint          # rows of another kind
+    rows = run_study(spec, tmp_path / 'out', workers=1)
+    row = rows[1]                                                   # varrho2 0.5, seed 4
+    single = simulate(spec.cases[0].scenario, seed=4)
+    E = np.asarray(row['err_series']).reshape(-1, 3)
+    assert row['series_dt'] == pytest.approx(0.01) and E.shape == (151, 3)
+    np.testing.assert_allclose(E, np.abs(single.x_tilde[::10]), rtol=1e-6, atol=1e-12)
+    b = series_bands(rows, spec.cases[0].id)
+    assert np.all(b['n'] == 2) and np.all(b['lo'] <= b['mean']) and np.all(b['mean'] <= b['hi'])
+    from robot_vib_ctrl.analysis.study_plots import write_study_report
+    write_study_report(rows, spec, tmp_path / 'out')
+    assert (tmp_path / 'out' / 'figures' / 'error_bands.png').stat().st_size > 5000

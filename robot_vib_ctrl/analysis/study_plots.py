@@ -110,6 +110,51 @@ def controllers_side_by_side(rows: list[dict[str, Any]]):
     return fig
 
 
+def series_bands(rows: list[dict[str, Any]], case: str):
+    """
+    Return the mean of |x~_j(t)| over a case's seeds and its 95 % interval, per time and axis.
+
+    Student's t interval per sample time over the runs finite there (a diverged run drops out
+    from its divergence on).  Returns ``t`` (K,), ``mean``, ``lo``, ``hi`` (K, 3) and ``n``
+    (K,), or None if the case has no series.
+    """
+    from scipy import stats
+    mine = [r for r in rows if r['case'] == case and r.get('err_series') is not None]
+    if not mine:
+        return None
+    E = np.stack([np.asarray(r['err_series'], float).reshape(-1, 3) for r in mine])
+    n = np.sum(np.isfinite(E[..., 0]), axis=0)
+    with np.errstate(invalid='ignore', divide='ignore'):
+        mean = np.nanmean(E, axis=0)
+        half = (stats.t.ppf(0.975, np.maximum(n - 1, 1))[:, None]
+                * np.nanstd(E, axis=0, ddof=1) / np.sqrt(n)[:, None])
+    half[n < 2] = np.nan
+    t = np.arange(E.shape[1]) * float(mine[0]['series_dt'])
+    return {'t': t, 'mean': mean, 'lo': mean - half, 'hi': mean + half, 'n': n}
+
+
+def error_bands(rows: list[dict[str, Any]], case_ids: list[str]):
+    """Draw mean |x~_j(t)| with its 95 % band over seeds, one line per case, one axis each."""
+    fig, axes = plt.subplots(3, 1, figsize=(7.5, 7.5), sharex=True)
+    for case in case_ids:
+        b = series_bands(rows, case)
+        if b is None:
+            continue
+        for j, ax in enumerate(axes):
+            line, = ax.plot(b['t'], b['mean'][:, j], lw=0.9, label=f'{case} (n={b["n"][0]})')
+            ax.fill_between(b['t'], np.maximum(b['lo'][:, j], 1e-12), b['hi'][:, j],
+                            color=line.get_color(), alpha=0.25, lw=0)
+    for j, ax in enumerate(axes):
+        ax.set_yscale('log')
+        ax.set_ylabel(f'|x~_{j + 1}| [m]')
+        ax.grid(True, which='both', alpha=0.3)
+    axes[0].legend(fontsize=7)
+    axes[0].set_title('mean |x~_j(t)| over seeds with its 95 % interval', fontsize=9)
+    axes[-1].set_xlabel('t [s]')
+    fig.tight_layout()
+    return fig
+
+
 def write_study_report(rows: list[dict[str, Any]], spec, out: Path,
                        figures: bool = True) -> dict[str, Any]:
     """
@@ -153,6 +198,8 @@ def study_figures(rows: list[dict[str, Any]], case_ids: list[str], swept: list[s
         save(box_per_case(rows, case_ids, metric), f'box_{metric}.png')
     if len({r['controller'] for r in rows}) > 1 and shown:
         save(controllers_side_by_side(rows), 'controllers.png')
+    if any(r.get('err_series') is not None for r in rows):
+        save(error_bands(rows, case_ids), 'error_bands.png')
     return made
 
 

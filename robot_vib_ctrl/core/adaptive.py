@@ -77,6 +77,42 @@ def qd_r(J_hat_pinv: FloatArray, xd_des: FloatArray, varrho0: FloatArray,
 
 
 @njit(cache=True)
+def null_space_velocity(J_hat: FloatArray, J_hat_pinv: FloatArray, q: FloatArray,
+                        q_centre: FloatArray, gain: float, active: FloatArray) -> FloatArray:
+    """
+    Return the posture velocity ``(I - J_hat^+ J_hat) k (q_0 - q)``: not in the paper.
+
+    A joint-centring term in the null space of the estimated Jacobian, added to qd_r (13), so
+    that the redundant joints keep the posture q_0 instead of drifting (towards singular poses
+    over long runs) while the task error sees none of it (exactly with the plain
+    pseudo-inverse; with damping up to its O(damping) leak).  Locked joints get no pull.
+
+    Parameters
+    ----------
+    J_hat : ndarray, shape (3, n)
+        Estimated Jacobian [m/rad].
+    J_hat_pinv : ndarray, shape (n, 3)
+        Its (damped) pseudo-inverse [rad/m].
+    q : ndarray, shape (n,)
+        Joint positions [rad].
+    q_centre : ndarray, shape (n,)
+        The posture q_0 [rad].
+    gain : float
+        k [1/s].
+    active : ndarray, shape (n,)
+        1 for commanded joints, 0 for locked ones.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        The velocity added to qd_r [rad/s].
+
+    """
+    g = gain * (q_centre - q) * active
+    return g - mv(J_hat_pinv, mv(J_hat, g))
+
+
+@njit(cache=True)
 def z_error(qd: FloatArray, qd_ref: FloatArray) -> FloatArray:
     """
     Return the joint velocity tracking error (15): ``z = qd - qd_r``.
@@ -339,6 +375,8 @@ class LawConfig(NamedTuple):
     inv_eta2: float         # 1 / width^2 of (3)
     damping: float          # not in the paper: damped J_hat^+ of (13)
     active: FloatArray      # 1 for commanded joints, 0 for locked ones (qd_c5 = 0 of Sec. V)
+    k_null: float           # not in the paper: gain of null_space_velocity (0: off)
+    q_null: FloatArray      # its posture q_0, (n,)
 
 
 @njit(cache=True)
@@ -346,7 +384,8 @@ def adaptive_law(q, qd, x, x_des, xd_des, c, units, B, cfg):
     """
     Evaluate the whole law (13)-(27) at one instant, from the equation functions above.
 
-    (16)-(18) and (21) belong to the analysis: no code.
+    (16)-(18) and (21) belong to the analysis: no code.  Not in the paper, and off unless
+    configured: the damping of J_hat^+, locked joints and :func:`null_space_velocity`.
 
     Parameters
     ----------
@@ -389,8 +428,10 @@ def adaptive_law(q, qd, x, x_des, xd_des, c, units, B, cfg):
     Ups = c[p + 1 + m:].copy().reshape(n, n)
     J_hat, Y = kinematic_terms(units, theta_hat, qd)
     x_tilde = x - x_des
-    qdr = qd_r(pinv(J_hat, cfg.damping), xd_des, cfg.varrho0,
-               psi(x_tilde, cfg.varrho1, cfg.varpi))
+    J_pinv = pinv(J_hat, cfg.damping)
+    qdr = qd_r(J_pinv, xd_des, cfg.varrho0, psi(x_tilde, cfg.varrho1, cfg.varpi))
+    if cfg.k_null > 0.0:                          # not in the paper: the posture term
+        qdr = qdr + null_space_velocity(J_hat, J_pinv, q, cfg.q_null, cfg.k_null, cfg.active)
     z = z_error(qd, qdr)
     U = U_vector(rbf_basis(np.concatenate((q, qdr)), cfg.centres, cfg.inv_eta2), n)
     Ub = U_bar(U, z, cfg.eps)
@@ -541,6 +582,8 @@ class AdaptiveParams:
     pinv_damping: float
     command_limit: float
     bounds: Bounds | None
+    null_gain: float = 0.0
+    null_centre: FloatArray | None = None
 
     @classmethod
     def from_mapping(cls, p: Mapping[str, Any], n: int,
@@ -559,8 +602,12 @@ class AdaptiveParams:
             theta0 = theta_nominal.copy()
         else:
             theta0 = S.vector(p, 'theta_hat0', len(theta_nominal))
-        rbf, proj = section(p, 'rbf'), section(p, 'projection')
-        R, B = S.sub('rbf'), S.sub('projection')
+        rbf, proj, null = section(p, 'rbf'), section(p, 'projection'), section(p, 'null_space')
+        R, B, N = S.sub('rbf'), S.sub('projection'), S.sub('null_space')
+        centre = None if N.get(null, 'centre') is None else N.vector(null, 'centre', n)
+        if N.scalar(null, 'gain') > 0 and centre is None:
+            raise ValueError('parameter controller.null_space.centre is required with '
+                             'controller.null_space.gain > 0 (the posture to keep)')
         bounds = None
         if B.get(proj, 'enabled'):
             lo, hi = B.scalar(proj, 'theta_rel_min'), B.scalar(proj, 'theta_rel_max')
@@ -583,7 +630,8 @@ class AdaptiveParams:
             rbf_width=R.scalar(rbf, 'width'), gamma_model=S.get(p, 'gamma_model'),
             locked=tuple(S.get(p, 'locked_joints')),
             pinv_damping=S.scalar(p, 'pinv_damping'),
-            command_limit=S.scalar(p, 'command_limit'), bounds=bounds)
+            command_limit=S.scalar(p, 'command_limit'), bounds=bounds,
+            null_gain=N.scalar(null, 'gain'), null_centre=centre)
 
 
 # --------------------------------------------------------------------------- controller
@@ -639,7 +687,9 @@ class AdaptiveNNController:
             eps=f64(P.eps), lam1=float(P.lam1), lam2=float(P.lam2), lam3=float(P.lam3),
             lam4=f64(P.lam4), gam1=float(P.gam1), gam2=float(P.gam2), gam3=float(P.gam3),
             gam4=f64(P.gam4), centres=self.net.centres, inv_eta2=self.net.inv_eta2,
-            damping=float(P.pinv_damping), active=f64(self.active))
+            damping=float(P.pinv_damping), active=f64(self.active),
+            k_null=float(P.null_gain),
+            q_null=f64(np.zeros(n) if P.null_centre is None else P.null_centre))
         self._box = self._box_bounds()
         self._no_box = (np.full(self.dim, -np.inf), np.full(self.dim, np.inf))
 

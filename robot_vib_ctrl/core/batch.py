@@ -35,7 +35,7 @@ from .params import section
 from .plant import ROSENBROCK2_GAMMA, rosenbrock2_step
 from .reference import make_reference
 from .regressors import PhysicalGamma
-from .results import metrics_record, run_metrics
+from .results import command_limit_of, held_at, metrics_record, run_metrics
 from .scenario import SECTIONS
 from .sim import SimRobot
 from .supervisor import LimitPolicy, Limits, shape, violates
@@ -74,7 +74,8 @@ class BatchRobot:
         self.inner = make_inner_loop(section(params, 'inner_loop'), n,
                                      lambda Q: rnea_batch(self.P, Q, np.zeros(Q.shape),
                                                           np.zeros(Q.shape)))
-        self.lin = self.inner.linear_parts()
+        self.friction = s0.plant.friction
+        self.lin = s0.plant.lin                  # the loop's, with the friction's slope
         self.gamma = s0.gamma
         self.physical = isinstance(self.gamma, PhysicalGamma)   # xi enters as gravity g - xi
         self.vibration = BaseVibration.stack([s.vibration for s in sims])
@@ -175,6 +176,8 @@ class BatchRobot:
         Q, QD, S = (np.ascontiguousarray(Y[:, :n]), np.ascontiguousarray(Y[:, n:2 * n]),
                     Y[:, 2 * n:])
         tau = self.inner.torque(Q, QD, S, U)
+        if self.friction is not None:
+            tau = tau + self.friction.torque(QD)
         XI = self.vibration.xi(t)
         if self.physical:
             G = self.P.gravity - XI
@@ -273,7 +276,7 @@ def simulate_batch(scenario: Mapping[str, Mapping[str, Any]], seeds: Sequence[in
     N = int(round(settings['duration'] / T))
     every = max(1, int(round(settings['control_rate'] / settings['record_rate'])))
     t_end = (N // every) * every * robot.substeps * robot.h
-    fold = TrackingFold(t_end, R, n)
+    fold = TrackingFold(t_end, R, n, command_limit_of(scenario))
     C0 = ctrl.initial_state()
     C = np.tile(C0, (R, 1))
     C_rec = C.copy()
@@ -344,15 +347,73 @@ def simulate_batch(scenario: Mapping[str, Mapping[str, Any]], seeds: Sequence[in
         metrics.append(metrics_record(fold.result(b), fold.samples, 0,
                                       None if step is None else step[b], period, final, [],
                                       config))
-    for b in np.flatnonzero(single):            # left the RUNNING path: the single run's result
-        try:
-            metrics[b] = run_metrics(simulate(scenario, seed=seeds[b]))
-        except FloatingPointError as exc:
-            why[b], t_div[b] = str(exc), _time_of(str(exc))
     out = {name: np.stack(v, axis=1) for name, v in kept.items()}
     if keep:
         out['t'] = np.array(t_rec)
+    for b in np.flatnonzero(single):            # left the RUNNING path: the single run's result
+        try:
+            r = simulate(scenario, seed=seeds[b])
+        except FloatingPointError as exc:
+            why[b], t_div[b] = str(exc), _time_of(str(exc))
+            for name in keep:
+                out[name][b] = np.nan
+            continue
+        metrics[b] = run_metrics(r)
+        for name, v in _signals(r, keep, out.get('t')).items():
+            out[name][b] = v
     return BatchResult(seeds, metrics, why, t_div, single.tolist(), out)
+
+
+def _signals(r, keep: Sequence[str], t: FloatArray | None) -> dict[str, FloatArray]:
+    """Return the kept signals of a single run at the times ``t`` (zero-order hold)."""
+    if not keep:
+        return {}
+    t = r.t if t is None else t
+    src = {'x_tilde': (r.t, r.x_tilde), 'q': (r.t, r.q), 'qd_c': (r.t_cmd, r.qd_c)}
+    return {name: held_at(t, *src[name]) for name in keep}
+
+
+def simulate_rows(scenario: Mapping[str, Mapping[str, Any]], seeds: Sequence[int], *,
+                  keep: Sequence[str] = (),
+                  progress: Callable[[float, float], None] | None = None) -> BatchResult:
+    """
+    Run a scenario under each seed: :func:`simulate_batch` in the sampled mode, else one by one.
+
+    The continuous mode (the paper's reference) has no batched form: each seed runs through
+    :func:`~robot_vib_ctrl.core.closed_loop.simulate`, with the same result record, so a study
+    treats both modes alike.  Parameters and result as :func:`simulate_batch`.
+    """
+    settings = run_settings(scenario.get('run', {}))
+    if settings['mode'] == 'sampled':
+        return simulate_batch(scenario, seeds, keep=keep, progress=progress)
+    unknown = set(keep) - set(KEEPABLE)
+    if unknown:
+        raise ValueError(f'cannot keep {sorted(unknown)}: one of {KEEPABLE}')
+    seeds = [int(s) for s in seeds]
+    if not seeds:
+        raise ValueError('a batch needs at least one seed')
+    metrics, why, t_div, runs = [], [], [], []
+    for i, seed in enumerate(seeds):
+        try:
+            r = simulate(scenario, seed=seed)
+        except FloatingPointError as exc:
+            metrics.append(None), why.append(str(exc)), t_div.append(_time_of(str(exc)))
+            runs.append(None)
+        else:
+            metrics.append(run_metrics(r)), why.append(None), t_div.append(None)
+            runs.append(r)
+        if progress:
+            progress(settings['duration'] * (i + 1) / len(seeds), settings['duration'])
+    out: dict = {}
+    done = [r for r in runs if r is not None]
+    if keep and done:
+        t = done[0].t
+        sig = [_signals(r, keep, t) if r is not None else None for r in runs]
+        ref = next(s for s in sig if s is not None)
+        out = {name: np.stack([s[name] if s is not None else np.full_like(ref[name], np.nan)
+                               for s in sig]) for name in keep}
+        out['t'] = t
+    return BatchResult(seeds, metrics, why, t_div, [True] * len(seeds), out)
 
 
 def _mask_rows(dead, Q, QD, X, robot: BatchRobot, C, C0) -> None:

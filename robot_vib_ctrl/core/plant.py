@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 import pinocchio as pin
 
+from .friction import JointFriction
 from .inner_loops import InnerLoop
 from .kernels import rosenbrock2_W
 from .regressors import GammaModel
@@ -74,15 +75,19 @@ class Plant:
         True random excitation matrix Gamma(q).
     vibration : BaseVibration
         Sample path of xi(t).
+    friction : JointFriction, optional
+        Hidden joint friction, added to the loop's torque (None: none).
 
     """
 
     def __init__(self, robot: Robot, inner: InnerLoop, gamma: GammaModel,
-                 vibration: BaseVibration):
+                 vibration: BaseVibration, friction: JointFriction | None = None):
         self.robot, self.inner, self.gamma, self.vibration = robot, inner, gamma, vibration
+        self.friction = friction
         n = robot.n
         self.n, self.dim = n, 2 * n + inner.n_states
-        self.lin = inner.linear_parts()
+        self.lin = inner.linear_parts() if friction is None else friction.linear(
+            inner.linear_parts())
         self._W_inv = None
         self._no_K_v = np.zeros((n, n))
 
@@ -132,7 +137,8 @@ class Plant:
         """
         Right-hand side of (1) with the hidden loop: ``[qd, qdd, sdot]``.
 
-        ``qdd = M^-1 (tau + Gamma(q) xi - C qd - G)`` via Pinocchio's ABA.
+        ``qdd = M^-1 (tau + tau_f + Gamma(q) xi - C qd - G)`` via Pinocchio's ABA (tau_f: the
+        hidden friction, if any).
 
         Parameters
         ----------
@@ -152,6 +158,8 @@ class Plant:
         n = self.n
         q, qd, s = y[:n], y[n:2 * n], y[2 * n:]
         tau = self.inner.torque(q, qd, s, qd_c)
+        if self.friction is not None:
+            tau = tau + self.friction.torque(qd)
         xi = self.vibration.xi(t)
         out = np.empty(self.dim)
         out[:n] = qd

@@ -112,6 +112,11 @@ def held_at(t: FloatArray, t_src: FloatArray, v: FloatArray) -> FloatArray:
     return v[idx]
 
 
+def command_limit_of(config: dict) -> float:
+    """Return the controller's command limit of a run's configuration [rad/s] (0: none)."""
+    return float((config.get('controller') or {}).get('command_limit') or 0.0)
+
+
 def run_metrics(r: RunData) -> dict[str, Any]:
     """
     Return the metrics of a run: what ``run``, ``ros`` and ``report`` print.
@@ -124,7 +129,8 @@ def run_metrics(r: RunData) -> dict[str, Any]:
     :func:`robot_vib_ctrl.core.tick_stats.tick_stats_metrics`.
     """
     ok = np.all(np.isfinite(r.x_tilde), axis=1)
-    m = tracking_metrics(r.t[ok], r.x_tilde[ok], held_at(r.t[ok], r.t_cmd, r.qd_c))
+    m = tracking_metrics(r.t[ok], r.x_tilde[ok], held_at(r.t[ok], r.t_cmd, r.qd_c),
+                         command_limit_of(r.config))
     step = (np.abs(np.diff(r.qd_c, axis=0)).max(axis=0) if len(r.t_cmd) > 1 else None)
     period = float(np.median(np.diff(r.t_cmd))) if len(r.t_cmd) > 1 else None
     m = metrics_record(m, int(ok.sum()), int((~ok).sum()), step, period,

@@ -147,6 +147,12 @@ SIM_ROBOT = {
                                  **NONNEG),
     'effort_sensor.noise_std': _f(0.05, 'white noise per sample', 'N m', **NONNEG),
     'effort_sensor.resolution': _f(0.01, 'quantisation step (0: off)', 'N m', **NONNEG),
+    'friction.viscous': _v(0.0, 'hidden joint friction, not in the paper: viscous F_v of '
+                           '-(F_v qd + F_c tanh(qd/v_s)) (0: none)', 'N m s/rad', **NONNEG),
+    'friction.coulomb': _v(0.0, 'hidden joint friction: Coulomb F_c (0: none)', 'N m',
+                           **NONNEG),
+    'friction.velocity_scale': _f(0.05, 'hidden joint friction: smoothing v_s of the Coulomb '
+                                  'term', 'rad/s', **POS),
     'brakes.torque': _v(None, 'holding torque of each joint brake (default: twice a bound of '
                         'the static gravity load + 1 N m)', 'N m', **POS),
 }
@@ -221,6 +227,11 @@ CONTROLLER = {
                                       applies_to=(NN,), **POS),
     'projection.Upsilon_offdiag_abs_max': _f(0.0, '|Upsilon_hat off-diagonal| <= this', '',
                                              writable=True, applies_to=(NN,), **NONNEG),
+    'null_space.gain': _f(0.0, 'not in the paper: gain k of the posture term k (I - J_hat^+ '
+                          'J_hat)(q_0 - q) added to qd_r of (13) (0: off)', '1/s',
+                          writable=True, applies_to=(NN,), tune=(0.01, 20.0), **NONNEG),
+    'null_space.centre': _v(None, 'not in the paper: the posture q_0 of the null-space term '
+                            '(required with a gain)', 'rad', applies_to=(NN,)),
     # --- resolved rate
     'K': _v(5.0, 'resolved_rate: task-space gain', '1/s', writable=True, applies_to=(RR,),
             tune=(0.5, 100.0), **POS),

@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .brakes import Brakes, default_holding_torque
+from .friction import JointFriction
 from .inner_loops import make_inner_loop
 from .params import section
 from .plant import Plant
@@ -77,8 +78,8 @@ class SimRobot:
     ----------
     params : mapping
         The ``sim_robot`` section: ``robot.*``, ``gamma``, ``inner_loop.*``, ``vibration.*``,
-        ``tracker.noise_std``, ``effort_sensor.*``, ``brakes.torque``, ``initial_q``,
-        ``physics_dt``, ``seed`` (``limits`` belongs to the firmware).
+        ``friction.*``, ``tracker.noise_std``, ``effort_sensor.*``, ``brakes.torque``,
+        ``initial_q``, ``physics_dt``, ``seed`` (``limits`` belongs to the firmware).
     seed : int, optional
         Overrides ``params['seed']``.
 
@@ -100,7 +101,8 @@ class SimRobot:
         self.inner = make_inner_loop(section(params, 'inner_loop'), n, self.robot.gravity)
         self.gamma = make_gamma(S.get(params, 'gamma_model'), self.robot,
                                 'sim_robot.gamma_model')
-        self.plant = Plant(self.robot, self.inner, self.gamma, self.vibration)
+        self.plant = Plant(self.robot, self.inner, self.gamma, self.vibration,
+                           JointFriction.from_mapping(section(params, 'friction'), n))
         self.physics_dt = S.scalar(params, 'physics_dt')
         tc = self.vibration.params.t_c
         if abs(tc / self.physics_dt - round(tc / self.physics_dt)) > 1e-6:

@@ -2,7 +2,8 @@
 Running a study: tasks of batched rollouts, on local processes or on Ray, written as they end.
 
 A task is one case and a chunk of its seeds, run as one batch
-(:func:`~robot_vib_ctrl.core.batch.simulate_batch`).  :func:`run_task` is the one task
+(:func:`~robot_vib_ctrl.core.batch.simulate_rows`: batched in the sampled mode, seed by seed
+in the continuous one).  :func:`run_task` is the one task
 function: the local executor (a process pool on every core) and Ray (``--address``) both run
 it, so a row is the same wherever it ran, and row (case, k) is ``robot_vib_ctrl run`` of the
 case with ``--seed k``.
@@ -35,7 +36,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from .. import __version__
-from ..core.batch import simulate_batch
+from ..core.batch import simulate_rows
 from .spec import StudySpec
 
 #: the only address a local Ray instance uses
@@ -44,7 +45,7 @@ LOOPBACK = '127.0.0.1'
 DEPENDENCIES = ('numpy', 'scipy', 'numba', 'pin', 'pyarrow', 'ray', 'optuna', 'PyYAML')
 #: metrics with one value per axis / per joint, stored element by element
 VECTORS = {'max_err_transient': 3, 'max_err_steady': 3, 'max_cmd': None,
-           'max_cmd_after_10ms': None, 'max_cmd_step': None}
+           'max_cmd_after_10ms': None, 'max_cmd_steady': None, 'max_cmd_step': None}
 #: the scalar metrics of a row (summaries and tuning): name -> description
 SCALARS = {
     'steady_max_err': 'max_j max|x~_j| over the last 10 s [m]',
@@ -52,6 +53,9 @@ SCALARS = {
     'transient_max_err': 'max_j max|x~_j| for t <= 2 s [m]',
     'peak_cmd': 'max_i max|qd_ci| for t > 10 ms [rad/s]',
     'peak_cmd_step': 'max_i max|qd_ci(k) - qd_ci(k-1)| [rad/s]',
+    'peak_cmd_steady': 'max_i max|qd_ci| over the last 10 s [rad/s]',
+    'cmd_limited_s': 'time max_i |qd_ci| was at the command limit [s]',
+    'cmd_limited_until': 'the last time at the command limit [s]',
 }
 
 
@@ -75,6 +79,9 @@ def flatten_metrics(m: dict[str, Any] | None, n: int) -> dict[str, Any]:
     out['transient_max_err'] = _max(m.get('max_err_transient'))
     out['peak_cmd'] = _max(m.get('max_cmd_after_10ms'))
     out['peak_cmd_step'] = _max(m.get('max_cmd_step'))
+    out['peak_cmd_steady'] = _max(m.get('max_cmd_steady'))
+    for key in ('cmd_limited_s', 'cmd_limited_until'):
+        out[key] = np.nan if m.get(key) is None else float(m[key])
     out['duration'] = float(m.get('duration', np.nan))
     out['final_estimates'] = json.dumps(m.get('final_estimates', {}))
     return out
@@ -91,17 +98,28 @@ def run_task(task: dict) -> list[dict[str, Any]]:
     Parameters
     ----------
     task : dict
-        ``case`` (id), ``values`` (its overrides), ``scenario`` (loaded), ``seeds``.
+        ``case`` (id), ``values`` (its overrides), ``scenario`` (loaded), ``seeds``, and
+        ``series``: the rate [Hz] of the error series each row keeps (0: none).
 
     Returns
     -------
     list of dict
-        One row per seed: the case, the seed, divergence, wall time and the metrics.
+        One row per seed: the case, the seed, divergence, wall time and the metrics; with a
+        series rate also ``err_series`` (|x~_j(t)| from t = 0, K x 3 floats row-major, NaN
+        after a divergence) and ``series_dt``.
 
     """
     t0 = time.perf_counter()
-    res = simulate_batch(task['scenario'], task['seeds'])
+    rate = float(task.get('series') or 0.0)
+    res = simulate_rows(task['scenario'], task['seeds'], keep=('x_tilde',) if rate else ())
     wall = (time.perf_counter() - t0) / len(task['seeds'])
+    if rate:
+        t = res.kept['t']
+        step = max(1, int(round(1.0 / (rate * float(np.median(np.diff(t)))))))
+        series = np.abs(res.kept['x_tilde'][:, ::step]).astype(np.float32)
+        for b, t_div in enumerate(res.t_diverged):
+            if t_div is not None:                 # the batch resets a diverged row
+                series[b, t[::step] >= t_div - 1e-12] = np.nan
     n = len(task['scenario']['controller']['robot']['joints'])
     rows = []
     for b, seed in enumerate(task['seeds']):
@@ -113,6 +131,9 @@ def run_task(task: dict) -> list[dict[str, Any]]:
                'wall_s': wall, 'batch_rows': len(task['seeds'])}
         row.update({f'case.{k}': json.dumps(v) for k, v in task['values'].items()})
         row.update(flatten_metrics(res.metrics[b], n))
+        if rate:                          # |x~_j(t)| from t = 0, (K, 3) row-major
+            row['series_dt'] = float(t[step] - t[0]) if len(t) > step else 0.0
+            row['err_series'] = series[b].ravel()
         rows.append(row)
     return rows
 
@@ -124,7 +145,7 @@ def tasks_of(spec: StudySpec, done: set, chunk: int) -> list[dict]:
         todo = [s for s in spec.seeds if (case.id, s) not in done]
         for i in range(0, len(todo), chunk):
             out.append({'case': case.id, 'values': case.values, 'scenario': case.scenario,
-                        'seeds': todo[i:i + chunk]})
+                        'seeds': todo[i:i + chunk], 'series': spec.series})
     return out
 
 

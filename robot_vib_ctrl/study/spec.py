@@ -11,6 +11,7 @@ A study spec: cases (a grid and/or a list of overrides) times an explicit list o
     cases:                           # and/or a list (optional); each a mapping of overrides,
       - {controller.type: adaptive_nn}           # with an optional 'name'
       - {name: baseline, controller.type: resolved_rate}
+    series: 100                      # keep |x~_j(t)| at 100 Hz in each row (optional)
 
 With both, every listed case is combined with every grid point.  Every case is validated as
 ``--set`` is (the schema: unknown keys name the nearest one, values in range) before anything
@@ -28,7 +29,7 @@ import yaml
 
 from ..core.scenario import load_scenario, parse_yaml, resolve_config
 
-SPEC_KEYS = ('scenario', 'set', 'seeds', 'grid', 'cases')
+SPEC_KEYS = ('scenario', 'set', 'seeds', 'grid', 'cases', 'series')
 
 
 @dataclass(frozen=True)
@@ -69,6 +70,8 @@ class StudySpec:
         The override keys that vary between cases (the figures' x axes and groups).
     raw : dict
         The spec as written (normalised), stored with the results.
+    series : float
+        Sample rate [Hz] of the error series |x~_j(t)| each row keeps (0: none).
 
     """
 
@@ -78,6 +81,7 @@ class StudySpec:
     cases: list
     swept: list
     raw: dict
+    series: float = 0.0
 
     @property
     def fingerprint(self) -> str:
@@ -86,7 +90,8 @@ class StudySpec:
 
         The seeds are not in it: a study run again with more seeds adds their rows.
         """
-        key = {'scenario': [c.scenario for c in self.cases], 'ids': [c.id for c in self.cases]}
+        key = {'scenario': [c.scenario for c in self.cases], 'ids': [c.id for c in self.cases],
+               **({'series': self.series} if self.series else {})}
         return hashlib.sha256(json.dumps(key, sort_keys=True, default=str)
                               .encode()).hexdigest()[:16]
 
@@ -215,12 +220,14 @@ def _build(raw: dict, base: Path) -> StudySpec:
             except ValueError as exc:
                 raise ValueError(f'case {cid}: {exc}') from None
             sc.pop('_source', None)
-            if sc['run'].get('mode', 'sampled') != 'sampled':
-                raise ValueError(f'case {cid}: a study runs the sampled mode (run.mode sampled)')
             cases.append(Case(cid, values, sc))
     keys = list(dict.fromkeys(k for c in cases for k in c.values))
     swept = [k for k in keys if len({json.dumps(c.values.get(k), default=str)
                                      for c in cases}) > 1]
+    series = raw.get('series') or 0
+    if not isinstance(series, (int, float)) or isinstance(series, bool) or series < 0:
+        raise ValueError(f'series: the sample rate [Hz] of the |x~_j(t)| kept per run (0: '
+                         f'none), got {series!r}')
     norm = {'scenario': scenario, 'set': common, 'seeds': seeds, 'grid': grid,
-            'cases': raw.get('cases') or []}
-    return StudySpec(scenario, common, seeds, cases, swept, norm)
+            'cases': raw.get('cases') or [], 'series': series}
+    return StudySpec(scenario, common, seeds, cases, swept, norm, float(series))

@@ -1,0 +1,23 @@
+# The search behind config/tuned.yaml: the paper's Sec. V.1 robot and task as a ROS user runs
+# it (the "ros" configuration: 1 kHz, one period of delay, the datasheet DH table in the
+# controller), commands scaled to |qd_ci| <= 1.1 rad/s (the paper's peak), the limit allowed
+# to act in the initial transient only (<= 1.5 s in all).  Objective: the mean over 4
+# training seeds of the steady max_j |x~_j| (last 10 s of 15 s).
+#   robot_vib_ctrl tune studies/tune_tuned.yaml      -> tuning/tune_tuned/best.yaml
+scenario: ros
+set: [run.duration=15, controller.command_limit=1.1]
+train_seeds: [0, 1, 2, 3]
+test_seeds: {start: 1000, stop: 1020}
+sampler: tpe
+sampler_seed: 0
+trials: 60
+params:
+  controller.varrho0: {}
+  controller.varrho1: {}
+  controller.varrho2: {}
+  controller.eps: {}
+  controller.Upsilon_hat0: [0.01, 0.2]
+objective: steady_max_err
+constraints:
+  peak_cmd: 1.1
+  cmd_limited_s: 1.5
