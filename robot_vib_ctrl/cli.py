@@ -10,6 +10,7 @@ schema) and ``urdf``.
 
 import argparse
 import json
+import math
 import os
 from pathlib import Path
 import sys
@@ -191,6 +192,52 @@ def cmd_tune(args) -> int:
     return 0
 
 
+def cmd_bound(args) -> int:
+    """Evaluate the bound (28) for each case of a finished study, beside its Monte Carlo value."""
+    import pyarrow.parquet as pq
+
+    from .analysis.bound import bound_28, measured_alpha
+    from .study.spec import load_spec
+    from .study.summary import describe
+    spec = load_spec(args.spec)
+    out = Path(args.out or Path('studies') / Path(args.spec).stem)
+    rows_file = out / 'rows.parquet'
+    if not rows_file.is_file():
+        raise FileNotFoundError(f'{rows_file}: run the study first (robot_vib_ctrl study '
+                                f'{args.spec} --out {out})')
+    rows = pq.read_table(rows_file).to_pylist()
+    lines = ['| case | alpha [(m/s^2)^2] | rho2 (beta = Theta = 0) | rho3 (binding) | bound (28) '
+             '[m^2] | Monte Carlo E|x~|^2, last 10 s [m^2] (95 % CI, n) | holds | margin |',
+             '|---|---|---|---|---|---|---|---|']
+    record = {}
+    for case in spec.cases:
+        mine = [r for r in rows if r['case'] == case.id]
+        sc = case.scenario
+        alpha = measured_alpha(sc['sim_robot'], [r['seed'] for r in mine][:args.alpha_seeds],
+                               sc['run']['duration'])
+        b = bound_28(sc, alpha)
+        d = describe([r['mean_sq_err_steady'] for r in mine if not r['diverged']])
+        mc = f'{d["mean"]:.3g} [{d["ci95"][0]:.3g}, {d["ci95"][1]:.3g}], {d["n"]}'
+        if 'bound_low' not in b:
+            lines.append(f'| {case.id} | | | | n/a: {b["note"]} | {mc} | | |')
+        elif not math.isfinite(b['bound_low']):
+            lines.append(f'| {case.id} | {alpha:.3g} | {b["rho2_low"]:.3g} | 0 '
+                         f'({b["binding"]}) | none: {b["note"]} | {mc} | - | - |')
+        else:
+            holds = d['ci95'][1] <= b['bound_low']
+            lines.append(f'| {case.id} | {alpha:.3g} | {b["rho2_low"]:.3g} | {b["rho3"]:.3g} '
+                         f'({b["binding"]}) | {b["bound_low"]:.3g} | {mc} | '
+                         f'{"yes" if holds else "NO"} | {b["bound_low"] / d["mean"]:.3g}x |')
+        record[case.id] = {'bound': b, 'monte_carlo': d}
+    text = '\n'.join(lines) + '\n'
+    print(text)
+    (out / 'bound.md').write_text('# The bound (28) against Monte Carlo\n\n' + text + '\n'
+                                  + 'beta and Theta are not given: 0 gives the smallest bound '
+                                  'their true values could give.\n')
+    (out / 'bound.json').write_text(json.dumps(record, indent=2, default=float))
+    return 0
+
+
 def cmd_params(args) -> int:
     """Print the parameter schema as Markdown (docs/parameters.md holds all of it)."""
     from .core.schema import markdown
@@ -368,6 +415,13 @@ def build_parser() -> argparse.ArgumentParser:
                                       'ray://host:port')
     tu.add_argument('--quiet', action='store_true', help='no progress bar')
     tu.set_defaults(func=cmd_tune)
+    bo = sub.add_parser('bound', help='the bound (28) for each case of a finished study, '
+                                      'beside its Monte Carlo E|x~|^2')
+    bo.add_argument('spec', help='the study spec')
+    bo.add_argument('--out', help='its study directory [studies/<spec name>]')
+    bo.add_argument('--alpha-seeds', type=positive_int, default=20,
+                    help='vibration paths alpha (7) is measured on [20]')
+    bo.set_defaults(func=cmd_bound)
     pa = sub.add_parser('params', help='every parameter: type, default, range, unit, equation')
     pa.add_argument('tables', nargs='*', metavar='TABLE',
                     help='sim_robot, controller, reference, run or node:<name> (sim_robot, '

@@ -1,9 +1,10 @@
 # The search behind config/tuned.yaml: the paper's Sec. V.1 robot and task as a ROS user runs
 # it (the "ros" configuration: 1 kHz, one period of delay, the datasheet DH table in the
-# controller), commands scaled to |qd_ci| <= 1.1 rad/s (the paper's peak), the limit allowed
-# to act in the initial transient only (<= 1.5 s in all).  Objective: the mean over 4
-# training seeds of the steady max_j |x~_j| (last 10 s of 15 s).
-#   robot_vib_ctrl tune studies/tune_tuned.yaml      -> tuning/tune_tuned/best.yaml
+# controller), commands scaled to max|qd_ci| <= 1.1 rad/s (the paper's peak), the scaling
+# allowed to act in the initial transient only (<= 1.5 s in all).  Objective: the mean over
+# 4 training seeds of the steady max_j |x~_j| (last 10 s of 15 s).  Every trial must also
+# stay bounded, and below 1e-3 m, at 500 Hz with one period of delay.
+#   robot_vib_ctrl tune studies/tune_tuned.yaml      -> tuning/tune_tuned/best.yaml (~10 min)
 scenario: ros
 set: [run.duration=15, controller.command_limit=1.1]
 train_seeds: [0, 1, 2, 3]
@@ -15,9 +16,11 @@ params:
   controller.varrho0: {}
   controller.varrho1: {}
   controller.varrho2: {}
-  controller.eps: {}
-  controller.Upsilon_hat0: [0.01, 0.2]
 objective: steady_max_err
 constraints:
   peak_cmd: 1.1
   cmd_limited_s: 1.5
+conditions:
+  - name: 500Hz
+    set: [run.control_rate=500, run.record_rate=500]
+    constraints: {steady_max_err: 1.0e-3}

@@ -5,6 +5,7 @@ from pathlib import Path
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from robot_vib_ctrl.core.scenario import load_scenario
@@ -122,6 +123,25 @@ def test_the_command_writes_a_scenario_run_accepts_the_front_and_held_out_seeds(
     assert 'held-out seeds (3)' in p.stdout
 
 
+def test_a_condition_adds_its_constraints_and_divergence_to_every_trial(tmp_path):
+    from robot_vib_ctrl.study.tune import evaluate, feasible
+    spec = load_tune_spec(write(tmp_path / 't.yaml', SPEC + """conditions:
+  - name: slow
+    set: [run.control_rate=500, run.record_rate=500]
+    constraints: {steady_max_err: 1.0e-9}
+"""))
+    res = evaluate(spec, {'controller.varrho0': 5.0, 'controller.varrho2': 0.5})
+    assert res['names'] == ['peak_cmd', 'diverged', 'slow:steady_max_err', 'slow:diverged']
+    assert res['violations'][2] > 0 and res['violations'][3] == 0     # 1e-9 m: not met
+    assert np.isfinite(res['objective'])                              # the spec's own setting
+    plain = evaluate(load_tune_spec(write(tmp_path / 'p.yaml', SPEC)),
+                     {'controller.varrho0': 5.0, 'controller.varrho2': 0.5})
+    assert plain['objective'] == res['objective']
+    study = tune(load_tune_spec(write(tmp_path / 'one.yaml', (tmp_path / 't.yaml').read_text()
+                                      .replace('trials: 3', 'trials: 1'))), tmp_path / 'o')
+    assert not feasible(study.trials[0]) and best_trial(study) is None
+
+
 @pytest.mark.parametrize('change, message', [
     (('test_seeds: [20, 21, 22]', 'test_seeds: [1, 20]'), 'must be held out: [1]'),
     (('controller.varrho2: {}', 'controller.varho2: {}'), 'not a controller parameter'),
@@ -129,6 +149,8 @@ def test_the_command_writes_a_scenario_run_accepts_the_front_and_held_out_seeds(
     (('[2, 20]', '[0, 20]'), 'low must be > 0'),
     (('run.duration=10.2', 'run.duration=3'), 'run.duration must be >= 10'),
     (('sampler: tpe', 'sampler: grid'), 'sampler must be one of tpe, cmaes'),
+    (('constraints:', 'conditions: [{name: c, set: [run.contrl_rate=500]}]\nconstraints:'),
+     'conditions c: unknown parameter run.contrl_rate (did you mean run.control_rate?)'),
 ])
 def test_a_bad_tuning_spec_is_one_line(tmp_path, change, message):
     write(tmp_path / 'bad.yaml', SPEC.replace(*change))

@@ -37,6 +37,8 @@ import pyarrow.parquet as pq
 
 from .. import __version__
 from ..core.batch import simulate_rows
+from ..core.params import section
+from ..core.robot import Robot, RobotDescription
 from .spec import StudySpec
 
 #: the only address a local Ray instance uses
@@ -106,20 +108,23 @@ def run_task(task: dict) -> list[dict[str, Any]]:
     list of dict
         One row per seed: the case, the seed, divergence, wall time and the metrics; with a
         series rate also ``err_series`` (|x~_j(t)| from t = 0, K x 3 floats row-major, NaN
-        after a divergence) and ``series_dt``.
+        after a divergence), ``series_dt``, and ``sigma_min_min``, ``sigma_min_end`` (of
+        :func:`sigma_min_series`: the least over the run, the last).
 
     """
     t0 = time.perf_counter()
     rate = float(task.get('series') or 0.0)
-    res = simulate_rows(task['scenario'], task['seeds'], keep=('x_tilde',) if rate else ())
+    res = simulate_rows(task['scenario'], task['seeds'], keep=('x_tilde', 'q') if rate else ())
     wall = (time.perf_counter() - t0) / len(task['seeds'])
     if rate:
         t = res.kept['t']
         step = max(1, int(round(1.0 / (rate * float(np.median(np.diff(t)))))))
         series = np.abs(res.kept['x_tilde'][:, ::step]).astype(np.float32)
+        sigma = sigma_min_series(task['scenario']['controller'], res.kept['q'][:, ::step])
         for b, t_div in enumerate(res.t_diverged):
             if t_div is not None:                 # the batch resets a diverged row
                 series[b, t[::step] >= t_div - 1e-12] = np.nan
+                sigma[b, t[::step] >= t_div - 1e-12] = np.nan
     n = len(task['scenario']['controller']['robot']['joints'])
     rows = []
     for b, seed in enumerate(task['seeds']):
@@ -134,8 +139,43 @@ def run_task(task: dict) -> list[dict[str, Any]]:
         if rate:                          # |x~_j(t)| from t = 0, (K, 3) row-major
             row['series_dt'] = float(t[step] - t[0]) if len(t) > step else 0.0
             row['err_series'] = series[b].ravel()
+            finite = sigma[b][np.isfinite(sigma[b])]
+            row['sigma_min_min'] = float(finite.min()) if finite.size else np.nan
+            row['sigma_min_end'] = float(finite[-1]) if finite.size else np.nan
         rows.append(row)
     return rows
+
+
+def sigma_min_series(controller: dict, Q: np.ndarray) -> np.ndarray:
+    """
+    Return sigma_min of the datasheet Jacobian over the commanded joints, per sample.
+
+    The controller's own DH table (what J_hat starts from and its projection keeps it near)
+    at the measured q: how close the posture is to a singular one [m/rad].
+
+    Parameters
+    ----------
+    controller : dict
+        The ``controller`` section (``robot.*``, ``locked_joints``).
+    Q : ndarray, shape (R, K, n)
+        Joint positions [rad].
+
+    Returns
+    -------
+    ndarray, shape (R, K)
+
+    """
+    desc = RobotDescription.kinematic(section(controller, 'robot'))
+    robot = Robot(desc)
+    locked = set(controller.get('locked_joints') or [])
+    cols = [i for i, j in enumerate(desc.joints) if j not in locked]
+    out = np.full(Q.shape[:2], np.nan)
+    for b in range(Q.shape[0]):
+        for k in range(Q.shape[1]):
+            if np.all(np.isfinite(Q[b, k])):
+                out[b, k] = np.linalg.svd(robot.jacobian(Q[b, k])[:, cols],
+                                          compute_uv=False)[-1]
+    return out
 
 
 def tasks_of(spec: StudySpec, done: set, chunk: int) -> list[dict]:

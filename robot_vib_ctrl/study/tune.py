@@ -16,12 +16,16 @@ Automated tuning of controller gains with Optuna: the objective and constraints 
     objective: steady_max_err         # mean over train_seeds (a scalar of the study rows)
     constraints:                      # upper bounds on the max over train_seeds
       peak_cmd: 1.5                   # max|qd_c| for t > 10 ms [rad/s]
+    conditions:                       # optional: settings each trial must also pass (their
+      - name: 500Hz                   # constraints, no divergence; not in the objective)
+        set: [run.control_rate=500, run.record_rate=500]
+        constraints: {steady_max_err: 1.0e-3}
 
 Every trial is one batch over the training seeds (:func:`~robot_vib_ctrl.study.engine.run_task`,
-the study's task function).  A diverged training run makes the trial infeasible, as does a
-broken constraint: TPE takes them as Optuna constraints (``Trial.set_constraint``); CMA-ES,
-which has none, sees the objective plus ``PENALTY`` per unit of violation (a divergence
-counts 1).
+the study's task function), and one more per condition.  A diverged training run makes the
+trial infeasible, as does a broken constraint: TPE takes them as Optuna constraints
+(``Trial.set_constraint``); CMA-ES, which has none, sees the objective plus ``PENALTY`` per
+unit of violation (a divergence counts 1).
 
 The trials live in an SQLite file (Optuna's RDB storage): a tuning run resumes from it, and
 several workers (``--workers``, local processes, or Ray tasks with ``--address``) share it.
@@ -29,7 +33,7 @@ With one worker and a ``sampler_seed`` the trials are deterministic, stopped and
 not (:func:`sampler`); a larger ``trials`` goes on from the stored ones.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 import json
 import math
 import os
@@ -45,7 +49,7 @@ from .engine import run_task, SCALARS, start_ray
 from .spec import _seeds, override, read_spec, scenario_and_common
 
 TUNE_KEYS = ('scenario', 'set', 'train_seeds', 'test_seeds', 'sampler', 'sampler_seed',
-             'trials', 'params', 'objective', 'constraints')
+             'trials', 'params', 'objective', 'constraints', 'conditions')
 SAMPLERS = ('tpe', 'cmaes')
 #: a constraint holds within this relative tolerance (a command limited to 1.5 rad/s may be
 #: 1.5 times (1 + 1e-16))
@@ -70,6 +74,20 @@ class TuneSpec:
     objective: str
     constraints: dict     # metric -> upper bound
     raw: dict
+    conditions: list = field(default_factory=list)    # Condition: more settings to pass
+
+
+@dataclass(frozen=True)
+class Condition:
+    """
+    A setting every trial must also pass: its constraints and no divergence (no objective).
+
+    E.g. a slower control rate, another hidden loop: the tuned gains then hold there too.
+    """
+
+    name: str
+    common: list          # overrides on top of the spec's ``set``
+    constraints: dict     # metric -> upper bound
 
 
 def load_tune_spec(path: str | Path) -> TuneSpec:
@@ -96,11 +114,7 @@ def _build(raw: dict, base: Path) -> TuneSpec:
     objective = raw.get('objective', 'steady_max_err')
     if objective not in SCALARS:
         raise ValueError(f'objective must be one of {", ".join(SCALARS)}, got {objective!r}')
-    constraints = raw.get('constraints') or {}
-    if not isinstance(constraints, dict) or not all(
-            k in SCALARS and isinstance(v, (int, float)) for k, v in constraints.items()):
-        raise ValueError(f'constraints: a mapping of metric ({", ".join(SCALARS)}): upper '
-                         'bound')
+    constraints = _constraints(raw.get('constraints'), 'constraints')
     params = _params(raw.get('params'))
     duration = load_scenario(scenario, common)['run'].get('duration', 25.0)
     steady = {objective, *constraints} & {'steady_max_err', 'mean_sq_err_steady'}
@@ -113,12 +127,52 @@ def _build(raw: dict, base: Path) -> TuneSpec:
                                                 for k, (lo, hi) in params.items())])
     except ValueError as exc:
         raise ValueError(f'params: {exc}') from None
+    conditions = _conditions(raw.get('conditions'), scenario, common, params)
     norm = {'scenario': scenario, 'set': common, 'train_seeds': train, 'test_seeds': test,
             'sampler': sampler, 'sampler_seed': seed, 'trials': trials,
             'params': {k: list(v) for k, v in params.items()}, 'objective': objective,
-            'constraints': constraints}
+            'constraints': constraints,
+            'conditions': [{'name': c.name, 'set': c.common, 'constraints': c.constraints}
+                           for c in conditions]}
     return TuneSpec(scenario, common, train, test, sampler, seed, trials, params, objective,
-                    {k: float(v) for k, v in constraints.items()}, norm)
+                    {k: float(v) for k, v in constraints.items()}, norm, conditions)
+
+
+def _constraints(raw, where: str) -> dict:
+    if raw is None:
+        return {}
+    if not isinstance(raw, dict) or not all(
+            k in SCALARS and isinstance(v, (int, float)) and not isinstance(v, bool)
+            for k, v in raw.items()):
+        raise ValueError(f'{where}: a mapping of metric ({", ".join(SCALARS)}): upper bound')
+    return {k: float(v) for k, v in raw.items()}
+
+
+def _conditions(raw, scenario: str, common: list, params: dict) -> list:
+    """Return the spec's ``conditions`` (each ``{name, set, constraints}``), checked."""
+    if raw is None:
+        return []
+    if not isinstance(raw, list):
+        raise ValueError('conditions: a list of {name, set: [section.key=value], constraints}')
+    out, names = [], set()
+    for i, c in enumerate(raw):
+        if not isinstance(c, dict) or set(c) - {'name', 'set', 'constraints'}:
+            raise ValueError(f'conditions[{i}]: a mapping of name, set, constraints')
+        name = str(c.get('name') or f'condition{i}')
+        if name in names:
+            raise ValueError(f'conditions: two are named {name!r}')
+        names.add(name)
+        extra = c.get('set') or []
+        if not isinstance(extra, list) or not all(isinstance(v, str) for v in extra):
+            raise ValueError(f'conditions {name}: set is a list of section.key=value strings')
+        try:
+            load_scenario(scenario, [*common, *extra, *(override(k, lo)
+                                                        for k, (lo, _) in params.items())])
+        except ValueError as exc:
+            raise ValueError(f'conditions {name}: {exc}') from None
+        out.append(Condition(name, extra, _constraints(c.get('constraints'),
+                                                       f'conditions {name}: constraints')))
+    return out
 
 
 def _params(raw) -> dict:
@@ -158,25 +212,42 @@ def evaluate(spec: TuneSpec, values: dict[str, float]) -> dict[str, Any]:
     """
     Run the training seeds with the given gains; return the objective and the constraints.
 
+    The spec's own setting gives the objective; it and each condition give their
+    constraints and their divergence count.
+
     Returns
     -------
     dict
-        ``objective`` (mean over the seeds, NaN if one diverged), ``violations`` (one per
-        constraint, then divergence: <= 0 is satisfied), ``diverged`` and ``rows``.
+        ``objective`` (mean over the seeds, NaN if one diverged), ``names`` and
+        ``violations`` (per setting: one per constraint, then divergence; <= 0 is
+        satisfied), ``diverged`` (over every setting) and ``rows`` (of the spec's setting).
 
     """
-    sc = load_scenario(spec.scenario, [*spec.common, *(override(k, v)
-                                                       for k, v in values.items())])
-    sc.pop('_source', None)
-    rows = run_task({'case': 'trial', 'values': values, 'scenario': sc, 'seeds': spec.train})
-    diverged = sum(r['diverged'] for r in rows)
-    ok = [r for r in rows if not r['diverged']]
-    objective = float(np.mean([r[spec.objective] for r in ok])) if not diverged else math.nan
-    violations = [float(max(r[m] for r in ok)) - bound * (1 + TOLERANCE) if ok else 1.0
-                  for m, bound in spec.constraints.items()]
-    violations.append(float(diverged))
-    return {'objective': objective, 'violations': violations, 'diverged': diverged,
-            'rows': rows}
+    gains = [override(k, v) for k, v in values.items()]
+    names, violations, diverged, first = [], [], 0, None
+    settings = [('', [], spec.constraints)] + [(c.name, c.common, c.constraints)
+                                               for c in spec.conditions]
+    for label, extra, constraints in settings:
+        sc = load_scenario(spec.scenario, [*spec.common, *extra, *gains])
+        sc.pop('_source', None)
+        rows = run_task({'case': label or 'trial', 'values': values, 'scenario': sc,
+                         'seeds': spec.train})
+        first = rows if first is None else first
+        n_div = sum(r['diverged'] for r in rows)
+        ok = [r for r in rows if not r['diverged']]
+        prefix = f'{label}:' if label else ''
+        for m, bound in constraints.items():
+            names.append(prefix + m)
+            violations.append(float(max(r[m] for r in ok)) - bound * (1 + TOLERANCE)
+                              if ok else 1.0)
+        names.append(prefix + 'diverged')
+        violations.append(float(n_div))
+        diverged += n_div
+    ok = [r for r in first if not r['diverged']]
+    objective = (float(np.mean([r[spec.objective] for r in ok]))
+                 if len(ok) == len(first) else math.nan)
+    return {'objective': objective, 'names': names, 'violations': violations,
+            'diverged': diverged, 'rows': first}
 
 
 def _objective(spec: TuneSpec) -> Callable:
@@ -185,8 +256,9 @@ def _objective(spec: TuneSpec) -> Callable:
                   for k, (lo, hi) in spec.params.items()}
         res = evaluate(spec, values)
         trial.set_user_attr('violations', res['violations'])
+        trial.set_user_attr('constraint_names', res['names'])
         if spec.sampler == 'tpe':
-            for name, v in zip([*spec.constraints, 'diverged'], res['violations'], strict=True):
+            for name, v in zip(res['names'], res['violations'], strict=True):
                 trial.set_constraint(name, v)
         trial.set_user_attr('diverged', res['diverged'])
         for m in ('steady_max_err', 'peak_cmd', 'mean_sq_err_steady'):
@@ -197,7 +269,7 @@ def _objective(spec: TuneSpec) -> Callable:
         base = value if np.isfinite(value) else _fallback(res['rows'], spec.objective)
         if spec.sampler == 'cmaes':          # no constraints in CMA-ES: a penalty
             return base + PENALTY * sum(max(0.0, v) for v in res['violations'])
-        return base                          # TPE: infeasible by its constraints_func
+        return base                          # TPE: infeasible by its constraints
     return objective
 
 
