@@ -10,3 +10,6 @@ cases:
   - {name: "varpi=0.2,varrho2=0.5", controller.varpi: 0.2, controller.varrho2: 0.5}
   - {name: "varpi=2,varrho2=0.5", controller.varpi: 2.0, controller.varrho2: 0.5}
 series: 100
+groups:
+  varrho2: ["varpi=0.001,varrho2=0.01", "varpi=0.001,varrho2=0.5", "varpi=0.001,varrho2=1"]
+  varpi: ["varpi=0.001,varrho2=0.5", "varpi=0.2,varrho2=0.5", "varpi=2,varrho2=0.5"]

@@ -189,6 +189,9 @@ def test_a_study_on_a_local_ray_instance_gives_the_rows_of_the_local_executor(lo
     (SPEC + 'sweep: {}\n', "unknown keys ['sweep']"),
     (SPEC.replace('[0.5, 1.0]', '[0.5, -1.0]'), 'controller.varrho2 must be > 0'),
     ('- a\n- b\n', 'a study spec is a mapping'),
+    (SPEC + 'cases: [{name: off}]\n', 'a name is text, got False (quote it'),
+    (SPEC + 'series: -5\n', 'series: the sample rate [Hz]'),
+    (SPEC + 'groups: {g: [nope]}\n', "groups: g names no case ['nope']"),
 ])
 def test_a_bad_spec_is_one_line_and_makes_nothing(tmp_path, text, message):
     spec = write(tmp_path / 'bad.yaml', text)
@@ -233,7 +236,8 @@ def test_a_study_keeps_error_series_and_draws_their_bands(tmp_path):
     from robot_vib_ctrl.analysis.study_plots import series_bands
     from robot_vib_ctrl.core.closed_loop import simulate
     spec = load_spec(write(tmp_path / 's.yaml', SPEC.replace('seeds: [3, 4]', 'seeds: [3, 4]\n'
-                                                            'series: 100')))
+                                                            'series: 100') + (
+        'groups: {low gain: [controller.varrho2=0.5]}\n')))
     assert spec.series == 100 and spec.fingerprint != load_spec(
         write(tmp_path / 'plain.yaml', SPEC)).fingerprint          # rows of another kind
     rows = run_study(spec, tmp_path / 'out', workers=1)
@@ -251,3 +255,28 @@ def test_a_study_keeps_error_series_and_draws_their_bands(tmp_path):
     from robot_vib_ctrl.analysis.study_plots import write_study_report
     write_study_report(rows, spec, tmp_path / 'out')
     assert (tmp_path / 'out' / 'figures' / 'error_bands.png').stat().st_size > 5000
+    assert (tmp_path / 'out' / 'figures' / 'error_bands_low_gain.png').stat().st_size > 5000
+
+
+def test_the_bound_28_follows_the_constraints_60_to_62():
+    from robot_vib_ctrl.analysis.bound import bound_28
+    from robot_vib_ctrl.core.scenario import load_scenario
+    b = bound_28(load_scenario('paper', ['controller.varrho2=0.01']), alpha=8.0)
+    # gamma4 = 0.01, K_d = 10 I: (62) gives 2 * 0.01 * (1 - 1/20) = 0.019, below 2 gamma_k
+    assert b['binding'] == '(62) gamma4' and b['rho3'] == pytest.approx(0.019)
+    rho2 = 5 * 0.01 / (2 * 3.0) + 0.01 / 3.0 * (0.016 ** 2 + 0.22 ** 2 + 0.22 ** 2 + 0.15 ** 2)
+    assert b['rho2_low'] == pytest.approx(rho2)
+    assert b['bound_low'] == pytest.approx(2 * (0.01 * 8.0 + rho2) / 0.019)
+    none = bound_28(load_scenario('ros'), alpha=8.0)              # gamma1 = 0: rho3 <= 0
+    assert none['rho3'] == 0 and none['bound_low'] == np.inf and 'no bound' in none['note']
+
+
+def test_the_bound_command_reads_a_finished_study(local_study, tmp_path):
+    out, _, _ = local_study
+    spec = write(tmp_path / 'four.yaml', SPEC)
+    p = cli('bound', str(spec), '--out', str(out), '--alpha-seeds', '1')
+    assert p.returncode == 0, p.stderr
+    assert '| controller.varrho2=0.5 |' in p.stdout and 'none: rho3 <= 0' in p.stdout
+    assert (out / 'bound.md').exists() and (out / 'bound.json').exists()
+    p = cli('bound', str(spec), '--out', str(tmp_path / 'nothing'))
+    assert p.returncode == 2 and 'run the study first' in p.stderr

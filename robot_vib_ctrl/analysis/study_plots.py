@@ -17,6 +17,7 @@ import numpy as np  # noqa: E402
 
 from ..study.engine import SCALARS  # noqa: E402
 from ..study.summary import describe  # noqa: E402
+from .report import file_stem  # noqa: E402
 
 #: the metrics drawn
 SHOWN = ('steady_max_err', 'mean_sq_err_steady', 'peak_cmd')
@@ -168,15 +169,15 @@ def write_study_report(rows: list[dict[str, Any]], spec, out: Path,
     (out / 'summary.json').write_text(json.dumps(summary, indent=2))
     text = markdown(summary)
     if figures:
-        made = study_figures(rows, ids, spec.swept, out / 'figures')
+        made = study_figures(rows, ids, spec.swept, out / 'figures', spec.groups)
         text += '\n' + '\n'.join(f'![{p.stem}](figures/{p.name})' for p in made) + '\n'
     (out / 'summary.md').write_text(f'# Study {out.name}\n\n' + text)
     return summary
 
 
 def study_figures(rows: list[dict[str, Any]], case_ids: list[str], swept: list[str],
-                  out: Path) -> list[Path]:
-    """Write the study's figures into ``out``; return their paths."""
+                  out: Path, groups: dict | None = None) -> list[Path]:
+    """Write the study's figures into ``out`` (one error-band figure per group); return them."""
     out.mkdir(parents=True, exist_ok=True)
     made = []
 
@@ -200,6 +201,9 @@ def study_figures(rows: list[dict[str, Any]], case_ids: list[str], swept: list[s
         save(controllers_side_by_side(rows), 'controllers.png')
     if any(r.get('err_series') is not None for r in rows):
         save(error_bands(rows, case_ids), 'error_bands.png')
+        taken: set = set()
+        for i, (name, members) in enumerate((groups or {}).items()):
+            save(error_bands(rows, members), f'error_bands_{file_stem(name, taken, i)}.png')
     return made
 
 

@@ -12,6 +12,8 @@ A study spec: cases (a grid and/or a list of overrides) times an explicit list o
       - {controller.type: adaptive_nn}           # with an optional 'name'
       - {name: baseline, controller.type: resolved_rate}
     series: 100                      # keep |x~_j(t)| at 100 Hz in each row (optional)
+    groups:                          # cases drawn together in error-band figures (optional)
+      controllers: [controller.type=adaptive_nn, baseline]
 
 With both, every listed case is combined with every grid point.  Every case is validated as
 ``--set`` is (the schema: unknown keys name the nearest one, values in range) before anything
@@ -29,7 +31,7 @@ import yaml
 
 from ..core.scenario import load_scenario, parse_yaml, resolve_config
 
-SPEC_KEYS = ('scenario', 'set', 'seeds', 'grid', 'cases', 'series')
+SPEC_KEYS = ('scenario', 'set', 'seeds', 'grid', 'cases', 'series', 'groups')
 
 
 @dataclass(frozen=True)
@@ -72,6 +74,8 @@ class StudySpec:
         The spec as written (normalised), stored with the results.
     series : float
         Sample rate [Hz] of the error series |x~_j(t)| each row keeps (0: none).
+    groups : dict
+        Name -> case ids drawn together (one error-band figure each; figures only).
 
     """
 
@@ -82,6 +86,7 @@ class StudySpec:
     swept: list
     raw: dict
     series: float = 0.0
+    groups: dict = field(default_factory=dict)
 
     @property
     def fingerprint(self) -> str:
@@ -206,11 +211,14 @@ def _build(raw: dict, base: Path) -> StudySpec:
     for entry in listed:
         entry = dict(entry)
         label = entry.pop('name', None)
+        if isinstance(label, bool) or not isinstance(label, (str, int, float, type(None))):
+            raise ValueError(f'cases: a name is text, got {label!r} (quote it: YAML reads '
+                             'off, no, yes as booleans)')
         for point in itertools.product(*grid.values()):
             values = {**entry, **dict(zip(grid, point, strict=True))}
-            cid = ','.join(filter(None, [str(label) if label else '',
+            cid = ','.join(filter(None, [str(label) if label is not None else '',
                                          *(f'{k}={v}' for k, v in values.items()
-                                           if not label or k in grid)])) or 'base'
+                                           if label is None or k in grid)])) or 'base'
             if cid in ids:
                 raise ValueError(f'two cases are both {cid!r}: give them names')
             ids.add(cid)
@@ -228,6 +236,15 @@ def _build(raw: dict, base: Path) -> StudySpec:
     if not isinstance(series, (int, float)) or isinstance(series, bool) or series < 0:
         raise ValueError(f'series: the sample rate [Hz] of the |x~_j(t)| kept per run (0: '
                          f'none), got {series!r}')
+    groups = _mapping(raw.get('groups'), 'groups')
+    for name, members in groups.items():
+        if not isinstance(members, list) or not members or not all(
+                isinstance(m, str) for m in members):
+            raise ValueError(f'groups: {name} needs a list of case names')
+        unknown = [m for m in members if m not in ids]
+        if unknown:
+            raise ValueError(f'groups: {name} names no case {unknown} (cases: '
+                             f'{", ".join(c.id for c in cases)})')
     norm = {'scenario': scenario, 'set': common, 'seeds': seeds, 'grid': grid,
-            'cases': raw.get('cases') or [], 'series': series}
-    return StudySpec(scenario, common, seeds, cases, swept, norm, float(series))
+            'cases': raw.get('cases') or [], 'series': series, 'groups': groups}
+    return StudySpec(scenario, common, seeds, cases, swept, norm, float(series), groups)
