@@ -207,7 +207,8 @@ def cmd_bound(args) -> int:
                                 f'{args.spec} --out {out})')
     rows = pq.read_table(rows_file).to_pylist()
     lines = ['| case | alpha [(m/s^2)^2] | rho2 (beta = Theta = 0) | rho3 (binding) | bound (28) '
-             '[m^2] | Monte Carlo E|x~|^2, last 10 s [m^2] (95 % CI, n) | holds | margin |',
+             '[m^2] | Monte Carlo E\\|x~\\|^2, last 10 s [m^2] (95 % CI, n) | holds | '
+             'margin |',
              '|---|---|---|---|---|---|---|---|']
     record = {}
     for case in spec.cases:
