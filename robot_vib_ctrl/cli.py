@@ -349,7 +349,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest='command', required=True)
     r = sub.add_parser('run', help='run a scenario offline (no ROS), record it, print metrics')
     r.add_argument('config', nargs='?', default='paper',
-                   help='shipped config name (paper, ros) or a YAML path [paper]')
+                   help='shipped config (paper, ros, tuned, compare15) or a YAML path [paper]')
     r.add_argument('--set', action='append', default=[], metavar='SECTION.KEY=VALUE',
                    help='override a parameter, e.g. controller.varrho2=0.01 (repeatable)')
     r.add_argument('--seed', type=seed, help='override sim_robot.seed (an integer >= 0)')

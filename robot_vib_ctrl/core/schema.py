@@ -289,8 +289,8 @@ TABLES = {'sim_robot': SIM_ROBOT, 'controller': CONTROLLER, 'reference': REFEREN
 # the node runs.
 _PERIOD = {'unit': 's', 'low': 1e-5, 'high': 1.0}
 _READ_ONLY_SCENARIO = {
-    'scenario': Param('str', 'ros', 'shipped scenario name (paper, ros) or path of a scenario '
-                      'YAML file'),
+    'scenario': Param('str', 'ros', 'shipped scenario name (paper, ros, tuned, compare15) or '
+                      'path of a scenario YAML file'),
     'overrides': Param('strs', [], 'section.key=value overrides applied to the scenario'),
 }
 _COMMON = {

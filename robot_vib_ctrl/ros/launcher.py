@@ -36,7 +36,7 @@ NODES = ('sim_robot', 'reference', 'controller')
 #: arguments of a launch, ``name: (default, description)``: ``robot_vib_ctrl ros`` and
 #: launch/lockstep.launch.py both take them from here ('' = the scenario's or the launcher's)
 LAUNCH_ARGUMENTS = {
-    'scenario': ('ros', 'shipped scenario name (paper, ros, compare15) or a YAML path'),
+    'scenario': ('ros', 'shipped scenario name (paper, ros, tuned, compare15) or a YAML path'),
     'overrides': ('', 'section.key=value overrides, separated by spaces'),
     'mode': ('lockstep', 'lockstep or realtime'),
     'duration': ('', "simulated seconds ('': the scenario's run.duration)"),
