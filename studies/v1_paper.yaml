@@ -1,6 +1,6 @@
 # Sec. V.1, the five cases of Figs. 3-5, in the literal "paper" configuration (continuous
 # mode, the paper's gains), 20 seeds per case: the continuous mode runs seed by seed, about
-# 40 s of CPU per 25 s run (about 35 min on 2 cores).
+# 40 s of CPU per 25 s run: 27 min for the 100 runs on the 2 cores here.
 #   robot_vib_ctrl study studies/v1_paper.yaml       -> studies/v1_paper/
 scenario: paper
 seeds: {start: 100, stop: 120}
