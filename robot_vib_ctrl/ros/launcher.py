@@ -190,12 +190,8 @@ def _sim_progress(log: Path) -> tuple[float | None, str]:
     The time is that of the last ``progress: t=...`` line, 0 after ``tick 0``, None before
     it; the text is its last ``tick 0 waits for: ...`` line ('' if none).
     """
-    try:
-        with open(log, 'rb') as f:
-            f.seek(0, os.SEEK_END)
-            f.seek(max(0, f.tell() - 4096))
-            tail = f.read().decode(errors='replace')
-    except FileNotFoundError:
+    tail = _log_tail(log, 4096)
+    if tail is None:
         return None, ''
     found = _PROGRESS.findall(tail)
     if found:
@@ -217,16 +213,21 @@ def _await_protective_stop(sim: subprocess.Popen, log: Path, timeout: float) -> 
     """
     deadline = time.monotonic() + max(0.0, timeout)
     while time.monotonic() < deadline and sim.poll() is None:
-        try:
-            with open(log, 'rb') as f:
-                f.seek(0, os.SEEK_END)
-                f.seek(max(0, f.tell() - 8192))
-                if T.FAULT_HOLD_TEXT in f.read().decode(errors='replace'):
-                    return True
-        except FileNotFoundError:
-            pass
+        if T.FAULT_HOLD_TEXT in (_log_tail(log, 8192) or ''):
+            return True
         time.sleep(0.05)                               # polling a log file, not discovery
     return False
+
+
+def _log_tail(log: Path, size: int) -> str | None:
+    """Return the last ``size`` bytes of a node's log as text (None if it is not there)."""
+    try:
+        with open(log, 'rb') as f:
+            f.seek(0, os.SEEK_END)
+            f.seek(max(0, f.tell() - size))
+            return f.read().decode(errors='replace')
+    except FileNotFoundError:
+        return None
 
 
 def _starting(elapsed: float, waits: str) -> str:
