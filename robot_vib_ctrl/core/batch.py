@@ -257,15 +257,10 @@ def simulate_batch(scenario: Mapping[str, Mapping[str, Any]], seeds: Sequence[in
 
     """
     settings = run_settings(scenario.get('run', {}))
-    seeds = [int(s) for s in seeds]
-    if not seeds:
-        raise ValueError('a batch needs at least one seed')
+    seeds = _checked(seeds, keep)
     if settings['mode'] != 'sampled':
         raise ValueError('batched rollouts run the sampled mode (run.mode sampled), as over '
                          'ROS; run.mode continuous runs one by one with simulate()')
-    unknown = set(keep) - set(KEEPABLE)
-    if unknown:
-        raise ValueError(f'cannot keep {sorted(unknown)}: one of {KEEPABLE}')
     ctrl = make_controller(scenario['controller'])
     ref = make_reference(scenario.get('reference', {}))
     T = 1.0 / settings['control_rate']
@@ -364,6 +359,17 @@ def simulate_batch(scenario: Mapping[str, Mapping[str, Any]], seeds: Sequence[in
     return BatchResult(seeds, metrics, why, t_div, single.tolist(), out)
 
 
+def _checked(seeds: Sequence[int], keep: Sequence[str]) -> list[int]:
+    """Return the seeds as ints; ValueError for none, or for a signal that cannot be kept."""
+    unknown = set(keep) - set(KEEPABLE)
+    if unknown:
+        raise ValueError(f'cannot keep {sorted(unknown)}: one of {KEEPABLE}')
+    seeds = [int(s) for s in seeds]
+    if not seeds:
+        raise ValueError('a batch needs at least one seed')
+    return seeds
+
+
 def _signals(r, keep: Sequence[str], t: FloatArray | None) -> dict[str, FloatArray]:
     """Return the kept signals of a single run at the times ``t`` (zero-order hold)."""
     if not keep:
@@ -386,12 +392,7 @@ def simulate_rows(scenario: Mapping[str, Mapping[str, Any]], seeds: Sequence[int
     settings = run_settings(scenario.get('run', {}))
     if settings['mode'] == 'sampled':
         return simulate_batch(scenario, seeds, keep=keep, progress=progress)
-    unknown = set(keep) - set(KEEPABLE)
-    if unknown:
-        raise ValueError(f'cannot keep {sorted(unknown)}: one of {KEEPABLE}')
-    seeds = [int(s) for s in seeds]
-    if not seeds:
-        raise ValueError('a batch needs at least one seed')
+    seeds = _checked(seeds, keep)
     metrics, why, t_div, runs = [], [], [], []
     for i, seed in enumerate(seeds):
         try:
