@@ -143,12 +143,55 @@ class Probe:
             assert time.monotonic() < deadline, f'timed out ({timeout} s) waiting for {what}'
             time.sleep(0.01)
 
+    def stream(self, publisher, value, period: float = 0.004) -> 'CommandStream':
+        """Publish ``value`` every ``period`` s from the probe's executor, until stopped."""
+        return CommandStream(self.node, publisher, value, period)
+
     def close(self):
         import rclpy
         self.executor.shutdown(timeout_sec=2.0)
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
         self._thread.join(timeout=5.0)
+
+
+class CommandStream:
+    """
+    A steady command stream, timed by the probe's executor thread, not the test's own.
+
+    A test thread that publishes in a sleep loop stops feeding the robot's watchdog whenever it
+    is descheduled or waits on something else, and a loaded machine then trips a stop the test
+    did not mean.  This stream keeps going while the test waits; ``set`` changes the value
+    (``None``: silence) and ``stop`` ends it.
+    """
+
+    def __init__(self, node, publisher, value, period: float):
+        import threading
+
+        import numpy as np
+        self._np = np
+        self._lock = threading.Lock()
+        self._pub = publisher
+        self.sent = 0
+        self.set(value)
+        self._timer = node.create_timer(period, self._tick)
+        self._node = node
+
+    def set(self, value):
+        with self._lock:
+            self._value = None if value is None else self._np.asarray(value, dtype=float)
+
+    def _tick(self):
+        from robot_vib_ctrl.ros import conversions as cv
+        with self._lock:
+            value = self._value
+        if value is not None:
+            self._pub.publish(cv.float64_array_msg(value))
+            self.sent += 1
+
+    def stop(self):
+        self.set(None)
+        self._node.destroy_timer(self._timer)
 
 
 @pytest.fixture

@@ -406,10 +406,12 @@ def test_strict_policy_rejects_a_command_beyond_the_limits_and_faults(node_proce
     sim = node_process('sim_robot', *strict, '-p', f'stats_file:={tmp_path / "sim.json"}')
     probe.wait_for(lambda: pub.get_subscription_count() >= 1 and len(w.js) > 10, 30,
                    'the robot', [sim])
+    commands = probe.stream(pub, np.zeros(5))   # fed from the probe's thread (conftest)
     for k in range(50):                 # a valid ramp: 0 -> 0.5 rad/s on joint 1 in 0.2 s
-        pub.publish(cv.float64_array_msg(np.array([0.01 * k, 0, 0, 0, 0])))
+        commands.set([0.01 * k, 0, 0, 0, 0])
         time.sleep(0.004)
     assert w.mode == 'RUNNING'
+    commands.stop()
     pub.publish(cv.float64_array_msg(np.array([5.0, 0, 0, 0, 0])))    # > 3.14 rad/s
     probe.wait_for(lambda: w.mode and w.mode.startswith('FAULT: velocity limit'), 10,
                    'FAULT after the violation', [sim])

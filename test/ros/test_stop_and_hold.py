@@ -54,22 +54,16 @@ def test_a_moved_arm_is_held_where_it_stopped_and_released_without_a_jump(
     client = n.create_client(Trigger, T.RESET)
     sim = node_process('sim_robot', *RT, '-p', 'min_subscribers:=0',
                        '-p', f'stats_file:={tmp_path / "sim.json"}')
-    probe.wait_for(lambda: pub.get_subscription_count() >= 1 and len(js) > 10, 30, 'the robot',
-                   [sim])
+    probe.wait_for(lambda: pub.get_subscription_count() >= 1 and len(js) > 10 and modes, 30,
+                   'the robot and its mode', [sim])
     q0 = js[-1][1]
-    t_start = time.monotonic()
-    while time.monotonic() < t_start + 1.0:         # move it: ~0.5 rad on joint 2
-        pub.publish(cv.float64_array_msg(np.array(MOVE)))
-        time.sleep(0.004)
+    commands = probe.stream(pub, MOVE)              # move it: ~0.5 rad on joint 2
+    probe.wait_for(lambda: np.abs(js[-1][1] - q0).max() > 0.3, 10, 'the arm moved', [sim])
+    assert modes[-1] == 'RUNNING', modes
     q_moved = js[-1][1]
-    assert np.abs(q_moved - q0).max() > 0.2
-    bad = np.full(5, np.nan)
-
-    def stopped():
-        if stop == 'non_finite':
-            pub.publish(cv.float64_array_msg(bad))
-        return modes and modes[-1].startswith('FAULT')
-    probe.wait_for(stopped, 10, 'FAULT', [sim])
+    commands.set(np.full(5, np.nan) if stop == 'non_finite' else None)
+    probe.wait_for(lambda: modes[-1].startswith('FAULT'), 10, 'FAULT', [sim])
+    commands.set(None)
     assert any(m.startswith('DECELERATING') for m in modes)
     fault = modes[-1]
     if stop == 'non_finite':
@@ -97,14 +91,13 @@ def test_a_moved_arm_is_held_where_it_stopped_and_released_without_a_jump(
     q_brake = js[-1][1]
     assert np.abs(np.array([s[1] for s in js[k:]]) - q_brake).max() <= DRIFT   # still held
     k = len(js)
-    for _ in range(25):                                # the first commands open the brakes
-        pub.publish(cv.float64_array_msg(np.zeros(5)))
-        time.sleep(0.004)
-    probe.wait_for(lambda: len(js) > k + 20, 5, 'ticks after the release', [sim])
+    commands.set(np.zeros(5))        # the first command opens the brakes; the stream keeps
+    probe.wait_for(lambda: len(js) > k + 20, 5, 'ticks after the release', [sim])  # it fed
     after = np.array([s[1] for s in js[k:k + 20]])
     assert np.abs(after - q_brake).max() < 1e-3        # no jump when the brakes open
     sim.send_signal(signal.SIGINT)
     assert sim.wait(timeout=15) == 0
+    commands.stop()
     stats = json.loads((tmp_path / 'sim.json').read_text())
     assert stats['faults'] == [fault.removeprefix('FAULT: ')]
     assert stats['robot_mode'] == 'RUNNING'
