@@ -1,8 +1,9 @@
 # The paper's Sec. V.1 robot and task with the controller gains found by tuning, for a real ROS
 # loop: sampled at 1 kHz with one period of transport delay, the datasheet DH table in the
-# controller, commands scaled to max|qd_ci| <= 1.1 rad/s (the paper's peak).
+# controller, commands scaled to max|qd_ci| <= 1.1 rad/s (the paper's peak); tuned so that the
+# same gains also track, with a clean command, at 500 Hz.
 # Everything is the "ros" configuration (config/ros.yaml) except varrho0, varrho1, varrho2
-# (trial 56 of `robot_vib_ctrl tune studies/tune_tuned.yaml`, which reproduces them) and
+# (trial 50 of `robot_vib_ctrl tune studies/tune_tuned.yaml`, which reproduces them) and
 # command_limit.  Results over 100 held-out seeds: docs/study.md.
 sim_robot:
   ros__parameters:
@@ -51,9 +52,9 @@ controller:
     locked_joints: [joint5]       # choice: qd_c5 = 0 by zeroing the joint-5 row of (19)
     gamma_model: paper            # structure of Q(q, z): (31)-(32), Theta in R^28
     varpi: 0.001
-    varrho0: 16.19772788307024    # tuned (studies/tune_tuned.yaml)
-    varrho1: 19.013896304001225   # tuned
-    varrho2: 0.010216219452030963 # tuned
+    varrho0: 35.68230605918556    # tuned (studies/tune_tuned.yaml)
+    varrho1: 5.263470995878728    # tuned
+    varrho2: 0.014821209752016569 # tuned
     eps: 5.0
     lambda1: 0.1                  # slow kinematic adaptation: theta_hat(0) is the datasheet's
     lambda2: 10.0

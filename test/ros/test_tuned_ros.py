@@ -41,5 +41,5 @@ def test_the_tuned_configuration_tracks_in_realtime_at_500_hz(launch_run, tmp_pa
     ctrl = json.loads((tmp_path / 'ctrl.json').read_text())
     assert sim['faults'] == [] and sim['robot_mode'] == 'RUNNING'
     assert ctrl['first_error'] > 0.1
-    assert ctrl['last_error'] < 3e-3           # offline at 500 Hz: ~5e-4 m after 8 s
+    assert ctrl['last_error'] < 3e-3           # offline at 500 Hz: ~1e-6-1e-5 m after 8 s
     assert ctrl.get('non_finite_commands', 0) == 0
