@@ -130,7 +130,7 @@ def cmd_tune(args) -> int:
     """Tune controller gains with Optuna; write the best scenario, the Pareto front, held-out."""
     from .analysis.study_plots import pareto_figure, plt
     from .core.scenario import load_scenario
-    from .study.engine import run_local, run_ray, study_record, tasks_of
+    from .study.engine import run_local, run_ray, SCALARS, study_record, tasks_of
     from .study.spec import Case, StudySpec
     from .study.summary import describe, markdown, summarize
     from .study.tune import best_scenario, best_trial, feasible, load_tune_spec, pareto, tune
@@ -143,21 +143,25 @@ def cmd_tune(args) -> int:
                      progress=progress)
     trials = [t for t in study.trials if t.state.name == 'COMPLETE']
     best = best_trial(study)
-    front = pareto(study)
+    metric = spec.pareto
+    front = pareto(study, metric)
     points = [{'number': t.number, 'err': t.user_attrs.get('mean_steady_max_err'),
-               'peak': t.user_attrs.get('max_peak_cmd'), 'feasible': feasible(t)}
+               'peak': t.user_attrs.get(f'max_{metric}', math.nan), 'feasible': feasible(t)}
               for t in trials if not t.user_attrs.get('diverged', 1)]
     fig = pareto_figure(points, [t.number for t in front], best.number if best else None,
-                        spec.constraints.get('peak_cmd'))
+                        spec.constraints.get(metric),
+                        f'max over training seeds of {metric}:\n{SCALARS[metric]}')
     fig.savefig(out / 'pareto.png', dpi=110)
     plt.close(fig)
-    lines = ['| trial | mean steady max err [m] | max peak cmd [rad/s] | feasible | gains |',
+    lines = [f'| trial | mean steady max err [m] | max {metric} | feasible | gains |',
              '|---|---|---|---|---|']
     lines += [f'| {t.number} | {t.user_attrs["mean_steady_max_err"]:.4g} | '
-              f'{t.user_attrs["max_peak_cmd"]:.4g} | {"yes" if feasible(t) else "no"} | '
+              f'{t.user_attrs[f"max_{metric}"]:.4g} | {"yes" if feasible(t) else "no"} | '
               + ', '.join(f'{k}={v:.4g}' for k, v in t.params.items()) + ' |' for t in front]
-    (out / 'pareto.md').write_text('# Pareto front: steady error against peak command\n\n'
-                                   + '\n'.join(lines) + '\n')
+    (out / 'pareto.md').write_text(
+        f'# Pareto front: steady error against {metric}\n\n{metric}: {SCALARS[metric]}. '
+        'Candidates: the trials that pass every constraint except one on this metric.\n\n'
+        + '\n'.join(lines) + '\n')
     record = {'spec': spec.raw, 'trials': len(trials),
               'feasible': sum(feasible(t) for t in trials)}
     if best is None:

@@ -27,3 +27,6 @@ conditions:
   - name: 500Hz
     set: [run.control_rate=500, run.record_rate=500]
     constraints: {steady_max_err: 1.0e-3, cmd_limited_s: 1.5, peak_cmd_steady: 0.8}
+# every peak after 10 ms is the 1.1 rad/s limit (the initial transient): the front is drawn
+# against the steady command instead
+pareto: peak_cmd_steady

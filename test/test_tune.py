@@ -142,8 +142,34 @@ def test_a_condition_adds_its_constraints_and_divergence_to_every_trial(tmp_path
     assert not feasible(study.trials[0]) and best_trial(study) is None
 
 
+def test_the_pareto_front_is_over_trials_that_pass_all_but_its_own_command_bound():
+    """A trial failing a condition is no option; one failing only the command bound is."""
+    import optuna
+
+    from robot_vib_ctrl.study.tune import pareto
+    names = ['peak_cmd', 'diverged', 'slow:steady_max_err', 'slow:diverged']
+    study = optuna.create_study()
+    dist = {'x': optuna.distributions.FloatDistribution(0.0, 1.0)}
+
+    def add(err, peak, steady_peak, violations, diverged=0):
+        attrs = {'mean_steady_max_err': err, 'max_peak_cmd': peak,
+                 'max_peak_cmd_steady': steady_peak, 'constraint_names': names,
+                 'violations': violations, 'diverged': diverged}
+        study.add_trial(optuna.trial.create_trial(params={'x': 0.5}, distributions=dist,
+                                                  value=err, user_attrs=attrs))
+    add(1e-4, 1.0, 0.5, [-0.5, 0, -1, 0])        # 0: feasible
+    add(1e-5, 3.0, 0.6, [1.5, 0, -1, 0])         # 1: over the peak bound only: on the front
+    add(1e-6, 0.5, 0.4, [-1.0, 0, 0.2, 0])       # 2: fails the slow condition: never
+    add(2e-4, 1.2, 0.5, [-0.3, 0, -1, 0])        # 3: dominated by 0
+    add(1e-7, 0.1, 0.1, [-1.0, 1, -1, 0], 1)     # 4: diverged: never
+    add(5e-5, 1.4, 0.3, [-0.1, 0, -1, 0])        # 5: feasible
+    assert [t.number for t in pareto(study)] == [1, 5, 0]
+    assert [t.number for t in pareto(study, 'peak_cmd_steady')] == [5]   # no bound on it
+
+
 @pytest.mark.parametrize('change, message', [
     (('test_seeds: [20, 21, 22]', 'test_seeds: [1, 20]'), 'must be held out: [1]'),
+    (('constraints:', 'pareto: peak\nconstraints:'), 'pareto must be one of'),
     (('controller.varrho2: {}', 'controller.varho2: {}'), 'not a controller parameter'),
     (('controller.varrho2: {}', 'controller.varpi: {}'), 'has no tuning range in the schema'),
     (('[2, 20]', '[0, 20]'), 'low must be > 0'),

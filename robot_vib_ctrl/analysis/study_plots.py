@@ -208,21 +208,24 @@ def study_figures(rows: list[dict[str, Any]], case_ids: list[str], swept: list[s
 
 
 def pareto_figure(points: list[dict[str, Any]], front: list[int], best: int | None,
-                  limit: float | None = None):
+                  limit: float | None = None,
+                  xlabel: str = 'max over training seeds of max|qd_ci|, t > 10 ms [rad/s]'):
     """
-    Draw steady error against peak command for every trial, the Pareto front and the best.
+    Draw steady error against a command metric for every trial, the Pareto front and the best.
 
     Parameters
     ----------
     points : list of dict
-        ``number``, ``err`` (mean steady max error [m]), ``peak`` (max peak command
-        [rad/s]), ``feasible``.
+        ``number``, ``err`` (mean steady max error [m]), ``peak`` (the max over the seeds of
+        the front's command metric), ``feasible``.
     front : list of int
         Trial numbers on the front, in order of error.
     best : int or None
         The best feasible trial.
     limit : float, optional
-        The peak-command constraint, drawn as a line.
+        The constraint on the command metric, drawn as a line.
+    xlabel : str
+        What ``peak`` is.
 
     """
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
@@ -240,13 +243,13 @@ def pareto_figure(points: list[dict[str, Any]], front: list[int], best: int | No
         ax.scatter([by[best]['peak']], [by[best]['err']], s=120, marker='*', c='C3', zorder=5,
                    label=f'best (trial {best})')
     if limit is not None:
-        ax.axvline(limit, color='C3', lw=0.8, ls='--', label=f'peak limit {limit:g} rad/s')
-    ax.set_xlabel('max over training seeds of max|qd_ci|, t > 10 ms [rad/s]')
+        ax.axvline(limit, color='C3', lw=0.8, ls='--', label=f'constraint {limit:g}')
+    ax.set_xlabel(xlabel)
     ax.set_ylabel('mean over training seeds of\nmax_j max|x~_j|, last 10 s [m]')
     if any(p['err'] is not None and np.isfinite(p['err']) and p['err'] > 0 for p in points):
         ax.set_yscale('log')
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7)
-    ax.set_title('tuning: steady error against peak command', fontsize=9)
+    ax.set_title('tuning: steady error against the command (Pareto front)', fontsize=9)
     fig.tight_layout()
     return fig

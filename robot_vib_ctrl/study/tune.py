@@ -20,6 +20,7 @@ Automated tuning of controller gains with Optuna: the objective and constraints 
       - name: 500Hz                   # constraints, no divergence; not in the objective)
         set: [run.control_rate=500, run.record_rate=500]
         constraints: {steady_max_err: 1.0e-3}
+    pareto: peak_cmd                  # the command metric of the Pareto front (default)
 
 Every trial is one batch over the training seeds (:func:`~robot_vib_ctrl.study.engine.run_task`,
 the study's task function), and one more per condition.  A diverged training run makes the
@@ -31,6 +32,11 @@ The trials live in an SQLite file (Optuna's RDB storage): a tuning run resumes f
 several workers (``--workers``, local processes, or Ray tasks with ``--address``) share it.
 With one worker and a ``sampler_seed`` the trials are deterministic, stopped and resumed or
 not (:func:`sampler`); a larger ``trials`` goes on from the stored ones.
+
+The Pareto front (:func:`pareto`) is the mean steady error against a command metric
+(``pareto``, a row scalar), over the trials that pass every constraint except the one on that
+metric itself: what relaxing the command bound would buy.  It is an output, not part of the
+search: changing it does not change the trials, and a stored tuning takes a new one.
 """
 
 from dataclasses import dataclass, field
@@ -49,7 +55,7 @@ from .engine import run_task, SCALARS, start_ray
 from .spec import _seeds, override, read_spec, scenario_and_common
 
 TUNE_KEYS = ('scenario', 'set', 'train_seeds', 'test_seeds', 'sampler', 'sampler_seed',
-             'trials', 'params', 'objective', 'constraints', 'conditions')
+             'trials', 'params', 'objective', 'constraints', 'conditions', 'pareto')
 SAMPLERS = ('tpe', 'cmaes')
 #: a constraint holds within this relative tolerance (a command limited to 1.5 rad/s may be
 #: 1.5 times (1 + 1e-16))
@@ -75,6 +81,7 @@ class TuneSpec:
     constraints: dict     # metric -> upper bound
     raw: dict
     conditions: list = field(default_factory=list)    # Condition: more settings to pass
+    pareto: str = 'peak_cmd'          # the command metric of the Pareto front (not searched)
 
 
 @dataclass(frozen=True)
@@ -128,6 +135,9 @@ def _build(raw: dict, base: Path) -> TuneSpec:
     except ValueError as exc:
         raise ValueError(f'params: {exc}') from None
     conditions = _conditions(raw.get('conditions'), scenario, common, params)
+    front = raw.get('pareto', 'peak_cmd')
+    if front not in SCALARS:
+        raise ValueError(f'pareto must be one of {", ".join(SCALARS)}, got {front!r}')
     norm = {'scenario': scenario, 'set': common, 'train_seeds': train, 'test_seeds': test,
             'sampler': sampler, 'sampler_seed': seed, 'trials': trials,
             'params': {k: list(v) for k, v in params.items()}, 'objective': objective,
@@ -135,7 +145,7 @@ def _build(raw: dict, base: Path) -> TuneSpec:
             'conditions': [{'name': c.name, 'set': c.common, 'constraints': c.constraints}
                            for c in conditions]}
     return TuneSpec(scenario, common, train, test, sampler, seed, trials, params, objective,
-                    {k: float(v) for k, v in constraints.items()}, norm, conditions)
+                    {k: float(v) for k, v in constraints.items()}, norm, conditions, front)
 
 
 def _constraints(raw, where: str) -> dict:
@@ -261,7 +271,7 @@ def _objective(spec: TuneSpec) -> Callable:
             for name, v in zip(res['names'], res['violations'], strict=True):
                 trial.set_constraint(name, v)
         trial.set_user_attr('diverged', res['diverged'])
-        for m in ('steady_max_err', 'peak_cmd', 'mean_sq_err_steady'):
+        for m in SCALARS:                    # every row scalar: any Pareto metric, later too
             vals = [r[m] for r in res['rows'] if not r['diverged']]
             trial.set_user_attr(f'mean_{m}', float(np.mean(vals)) if vals else math.nan)
             trial.set_user_attr(f'max_{m}', float(np.max(vals)) if vals else math.nan)
@@ -431,19 +441,30 @@ def best_trial(study):
     return min(ok, key=lambda t: (t.value, t.number)) if ok else None
 
 
-def pareto(study) -> list:
-    """Return the trials without divergence not dominated in (steady error, peak command)."""
-    pts = [t for t in study.trials if t.state.name == 'COMPLETE'
-           and not t.user_attrs.get('diverged', 1)
-           and np.isfinite(t.user_attrs.get('mean_steady_max_err', math.nan))]
-    front = []
-    for t in pts:
-        a = (t.user_attrs['mean_steady_max_err'], t.user_attrs['max_peak_cmd'])
-        if not any((u.user_attrs['mean_steady_max_err'] <= a[0]
-                    and u.user_attrs['max_peak_cmd'] <= a[1]
-                    and (u.user_attrs['mean_steady_max_err'], u.user_attrs['max_peak_cmd']) != a)
-                   for u in pts):
-            front.append(t)
+def pareto(study, metric: str = 'peak_cmd') -> list:
+    """
+    Return the trials on the front of mean steady error against the max of ``metric``.
+
+    Candidates: complete trials without divergence, with both values, that pass every
+    constraint except the spec's own one on ``metric`` (conditions included).  A trial is on
+    the front if no candidate is at least as good in both and better in one.  Trials stored
+    before ``metric`` was recorded are left out.
+    """
+    def candidate(t) -> bool:
+        if t.state.name != 'COMPLETE' or t.user_attrs.get('diverged', 1):
+            return False
+        if not all(np.isfinite(t.user_attrs.get(k, math.nan))
+                   for k in ('mean_steady_max_err', f'max_{metric}')):
+            return False
+        names = t.user_attrs.get('constraint_names', [])
+        violations = t.user_attrs.get('violations', [1.0])
+        if len(names) != len(violations):
+            return feasible(t)
+        return all(v <= 0 for n, v in zip(names, violations, strict=True) if n != metric)
+    pts = [(t, (t.user_attrs['mean_steady_max_err'], t.user_attrs[f'max_{metric}']))
+           for t in study.trials if candidate(t)]
+    front = [t for t, a in pts
+             if not any(b[0] <= a[0] and b[1] <= a[1] and b != a for _, b in pts)]
     return sorted(front, key=lambda t: t.user_attrs['mean_steady_max_err'])
 
 
