@@ -280,3 +280,18 @@ def test_the_bound_command_reads_a_finished_study(local_study, tmp_path):
     assert (out / 'bound.md').exists() and (out / 'bound.json').exists()
     p = cli('bound', str(spec), '--out', str(tmp_path / 'nothing'))
     assert p.returncode == 2 and 'run the study first' in p.stderr
+
+
+def test_a_metric_axis_is_logarithmic_only_when_its_values_span_a_decade():
+    from robot_vib_ctrl.analysis.study_plots import box_per_case, metric_vs_parameter, plt
+    scales = []
+    for spread in (1.5, 100.0):
+        rows = [{'case': f'c{k}', 'seed': s, 'controller': 'adaptive_nn', 'diverged': False,
+                 'case.controller.varrho2': json.dumps(v),
+                 **dict.fromkeys(SCALARS, v * (1 + 0.01 * s))}
+                for k, v in enumerate((1e-4, 1e-4 * spread)) for s in range(3)]
+        for fig in (metric_vs_parameter(rows, 'controller.varrho2', [], 'steady_max_err'),
+                    box_per_case(rows, ['c0', 'c1'], 'steady_max_err')):
+            scales.append(fig.axes[0].get_yscale())
+            plt.close(fig)
+    assert scales == ['linear', 'linear', 'log', 'log']

@@ -39,6 +39,17 @@ def _finite(rows, metric):
     return [r[metric] for r in rows if not r['diverged'] and np.isfinite(r[metric])]
 
 
+#: a metric axis is logarithmic when its positive values span at least this ratio
+LOG_SPAN = 10.0
+
+
+def _log_if_wide(ax, values) -> None:
+    """Make the y axis logarithmic if ``values`` are all > 0 and span >= ``LOG_SPAN``."""
+    v = np.asarray([x for x in values if np.isfinite(x)], dtype=float)
+    if v.size and v.min() > 0 and v.max() >= LOG_SPAN * v.min():
+        ax.set_yscale('log')
+
+
 def metric_vs_parameter(rows: list[dict[str, Any]], key: str, others: list[str],
                         metric: str):
     """
@@ -49,6 +60,7 @@ def metric_vs_parameter(rows: list[dict[str, Any]], key: str, others: list[str],
     """
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     groups: dict = {}
+    drawn: list = []                      # every value drawn: for the axis scale
     swept = [r for r in rows if _number(_value(r, key))]
     for r in swept:
         groups.setdefault(tuple(json.dumps(_value(r, k)) for k in others), []).append(r)
@@ -61,13 +73,16 @@ def metric_vs_parameter(rows: list[dict[str, Any]], key: str, others: list[str],
                          if json.loads(v) is not None)
         line, = ax.plot(xs, mean, 'o-', label=name or 'mean')
         ax.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.25, lw=0)
+        drawn += [*mean, *lo]
     span = [min(_value(r, key) for r in swept), max(_value(r, key) for r in swept)]
     for case in dict.fromkeys(r['case'] for r in rows if not _number(_value(r, key))):
         d = describe(_finite([r for r in rows if r['case'] == case], metric))
         line, = ax.plot(span, [d['mean']] * 2, '--', label=f'{case} (does not set {key})')
         ax.fill_between(span, *([v] * 2 for v in d['ci95']), color=line.get_color(),
                         alpha=0.15, lw=0)
+        drawn += [d['mean'], d['ci95'][0]]
     ax.set_xlabel(key)
+    _log_if_wide(ax, drawn)
     ax.set_ylabel(f'{metric}\n{SCALARS[metric]}', fontsize=8)
     if span[0] > 0:
         ax.set_xscale('log')
@@ -84,6 +99,7 @@ def box_per_case(rows: list[dict[str, Any]], case_ids: list[str], metric: str):
     data = [_finite([r for r in rows if r['case'] == c], metric) for c in case_ids]
     ax.boxplot([d if d else [np.nan] for d in data], showmeans=True)
     ax.set_xticks(range(1, len(case_ids) + 1))
+    _log_if_wide(ax, [x for d in data for x in d])
     ax.set_xticklabels([f'{c}\n({sum(r["diverged"] for r in rows if r["case"] == c)} div.)'
                         for c in case_ids], rotation=30, ha='right', fontsize=7)
     ax.set_ylabel(f'{metric}\n{SCALARS[metric]}', fontsize=8)
@@ -102,6 +118,7 @@ def controllers_side_by_side(rows: list[dict[str, Any]]):
         data = [_finite([r for r in rows if _value(r, CONTROLLER) == t], metric) for t in types]
         ax.boxplot([d if d else [np.nan] for d in data], showmeans=True)
         ax.set_xticks(range(1, len(types) + 1))
+        _log_if_wide(ax, [x for d in data for x in d])
         ax.set_xticklabels(types, rotation=20, fontsize=8)
         ax.set_title(metric, fontsize=9)
         ax.grid(True, axis='y', alpha=0.3)
