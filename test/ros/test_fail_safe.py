@@ -26,6 +26,7 @@ from std_srvs.srv import Trigger
 from robot_vib_ctrl import topics as T
 from robot_vib_ctrl.core.reference import make_reference
 from robot_vib_ctrl.ros import conversions as cv
+from robot_vib_ctrl.ros.launcher import REALTIME_PRIORITY
 from robot_vib_ctrl.ros.recorder_node import RECORDER_QOS
 from robot_vib_ctrl.ros.runtime import COMMAND_PUB_QOS, REALTIME_SUB_QOS, STATUS_SUB_QOS
 from robot_vib_ctrl.ros.sim_robot_node import RESET, ROBOT_MODE
@@ -33,11 +34,14 @@ from robot_vib_ctrl.ros.sim_robot_node import RESET, ROBOT_MODE
 #: the sim's watchdog in these tests [s]: above the ~50 ms stalls a process sees now and then
 #: on the loaded 2-core CI machine (the default is 0.05 s)
 WATCHDOG = 0.1
-RT = ['-p', 'mode:=realtime', '-p', 'overrides:=[run.control_rate=500]']
+#: realtime nodes run SCHED_FIFO, as the launcher runs them (a CPU-bound neighbour on the
+#: loaded CI machine then cannot starve the loop into a watchdog stop the test did not mean)
+FIFO = ['-p', f'realtime_priority:={REALTIME_PRIORITY}']
+RT = ['-p', 'mode:=realtime', '-p', 'overrides:=[run.control_rate=500]', *FIFO]
 RT_SIM = RT + ['-p', f'watchdog_timeout:={WATCHDOG}',
                '-p', 'wait_for_clock_subscriber:=false']
 #: without base vibration an arm at rest has zero joint velocity
-RT_CALM = ['-p', 'mode:=realtime', '-p', f'watchdog_timeout:={WATCHDOG}',
+RT_CALM = ['-p', 'mode:=realtime', '-p', f'watchdog_timeout:={WATCHDOG}', *FIFO,
            '-p', 'wait_for_clock_subscriber:=false',
            '-p', 'overrides:=[run.control_rate=500,sim_robot.vibration.enabled=false]']
 JOINTS = [f'joint{i}' for i in range(1, 6)]
@@ -400,7 +404,7 @@ def test_strict_policy_rejects_a_command_beyond_the_limits_and_faults(node_proce
     """Franka-like ``limits.policy: strict``: no shaping; a violation stops the robot."""
     w = Watch(probe)
     pub = probe.node.create_publisher(Float64MultiArray, T.COMMANDS, COMMAND_PUB_QOS)
-    strict = ['-p', 'mode:=realtime', '-p', f'watchdog_timeout:={WATCHDOG}',
+    strict = ['-p', 'mode:=realtime', '-p', f'watchdog_timeout:={WATCHDOG}', *FIFO,
               '-p', 'wait_for_clock_subscriber:=false', '-p',
               'overrides:=[run.control_rate=500,sim_robot.limits.policy=strict]']
     sim = node_process('sim_robot', *strict, '-p', f'stats_file:={tmp_path / "sim.json"}')

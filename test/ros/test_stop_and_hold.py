@@ -20,6 +20,7 @@ from std_srvs.srv import Trigger
 
 from robot_vib_ctrl import topics as T
 from robot_vib_ctrl.ros import conversions as cv
+from robot_vib_ctrl.ros.launcher import REALTIME_PRIORITY
 from robot_vib_ctrl.ros.recorder_node import RECORDER_QOS
 from robot_vib_ctrl.ros.runtime import COMMAND_PUB_QOS, STATUS_SUB_QOS
 
@@ -29,6 +30,7 @@ DRIFT = 1e-3
 #: simulated seconds of hold observed (the core test holds 10 s: test_robot_interface.py)
 HOLD = 2.0
 RT = ['-p', 'mode:=realtime', '-p', 'watchdog_timeout:=0.1',
+      '-p', f'realtime_priority:={REALTIME_PRIORITY}',      # as the launcher runs it
       '-p', 'wait_for_clock_subscriber:=false',
       '-p', 'overrides:=[run.control_rate=500]']
 MOVE = [0.2, 0.5, -0.3, 0.0, 0.0]
