@@ -14,7 +14,7 @@ from robot_vib_ctrl import topics as T
 from robot_vib_ctrl.recording import read_run, recover, RunFileError, RunWriter
 
 WRITER = r"""
-import sys, time
+import os, sys, time
 import numpy as np
 from robot_vib_ctrl.recording import RunWriter
 path, progress = sys.argv[1], sys.argv[2]
@@ -26,9 +26,10 @@ while True:
     w.write_joint_state('/joint_states', ns, names, np.full(5, k), np.zeros(5), np.zeros(5))
     w.write_point('/ee_position', ns, 'base_link', [k, 0.0, 0.0])
     k += 1
-    if k % 500 == 0:
-        with open(progress, 'w') as f:
+    if k % 500 == 0:                     # atomically: the test never reads a half-written file
+        with open(progress + '.tmp', 'w') as f:
             f.write(str(k))
+        os.replace(progress + '.tmp', progress)
 """
 
 
@@ -63,11 +64,11 @@ def test_sigkill_mid_run_loses_at_most_the_open_chunk(tmp_path):
                                 start_new_session=True)
     try:
         deadline = time.monotonic() + 60
-        while time.monotonic() < deadline:
-            if progress.exists() and progress.read_text() and int(progress.read_text()) >= 3000:
-                break
+        written = 0
+        while time.monotonic() < deadline and written < 3000:
             time.sleep(0.05)
-        written = int(progress.read_text())
+            written = int(progress.read_text()) if progress.exists() else 0
+        assert written >= 3000, f'the writer reached only {written} ticks in 60 s'
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait(timeout=10)
     finally:
