@@ -13,7 +13,9 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 
+import numpy as np
 import pytest
 
 DOMAIN_BASE, DOMAIN_SPAN = 120, 80
@@ -108,8 +110,6 @@ class Probe:
     """The test's own ROS node (own context, the test's domain), spun in a thread."""
 
     def __init__(self, domain_id: int):
-        import threading
-
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.signals import SignalHandlerOptions
@@ -166,10 +166,6 @@ class CommandStream:
     """
 
     def __init__(self, node, publisher, value, period: float):
-        import threading
-
-        import numpy as np
-        self._np = np
         self._lock = threading.Lock()
         self._pub = publisher
         self.sent = 0
@@ -179,7 +175,7 @@ class CommandStream:
 
     def set(self, value):
         with self._lock:
-            self._value = None if value is None else self._np.asarray(value, dtype=float)
+            self._value = None if value is None else np.asarray(value, dtype=float)
 
     def _tick(self):
         from robot_vib_ctrl.ros import conversions as cv
