@@ -346,17 +346,28 @@ def simulate_batch(scenario: Mapping[str, Mapping[str, Any]], seeds: Sequence[in
     if keep:
         out['t'] = np.array(t_rec)
     for b in np.flatnonzero(single):            # left the RUNNING path: the single run's result
-        try:
-            r = simulate(scenario, seed=seeds[b])
-        except FloatingPointError as exc:
-            why[b], t_div[b] = str(exc), _time_of(str(exc))
-            for name in keep:
-                out[name][b] = np.nan
-            continue
-        metrics[b] = run_metrics(r)
-        for name, v in _signals(r, keep, out.get('t')).items():
-            out[name][b] = v
+        r, metrics[b], why[b], t_div[b] = _run_alone(scenario, seeds[b])
+        for name in keep:
+            out[name][b] = np.nan if r is None else _signals(r, [name], out['t'])[name]
     return BatchResult(seeds, metrics, why, t_div, single.tolist(), out)
+
+
+def _run_alone(scenario: Mapping[str, Mapping[str, Any]], seed: int):
+    """
+    Run one seed through the single-run path.
+
+    Returns
+    -------
+    tuple
+        ``(result, metrics, divergence message, divergence time)``: the result and its
+        metrics, or ``None, None`` and the message and time of the divergence.
+
+    """
+    try:
+        r = simulate(scenario, seed=seed)
+    except FloatingPointError as exc:
+        return None, None, str(exc), _time_of(str(exc))
+    return r, run_metrics(r), None, None
 
 
 def _checked(seeds: Sequence[int], keep: Sequence[str]) -> list[int]:
@@ -395,14 +406,8 @@ def simulate_rows(scenario: Mapping[str, Mapping[str, Any]], seeds: Sequence[int
     seeds = _checked(seeds, keep)
     metrics, why, t_div, runs = [], [], [], []
     for i, seed in enumerate(seeds):
-        try:
-            r = simulate(scenario, seed=seed)
-        except FloatingPointError as exc:
-            metrics.append(None), why.append(str(exc)), t_div.append(_time_of(str(exc)))
-            runs.append(None)
-        else:
-            metrics.append(run_metrics(r)), why.append(None), t_div.append(None)
-            runs.append(r)
+        r, m, message, t = _run_alone(scenario, seed)
+        runs.append(r), metrics.append(m), why.append(message), t_div.append(t)
         if progress:
             progress(settings['duration'] * (i + 1) / len(seeds), settings['duration'])
     out: dict = {}
