@@ -23,7 +23,7 @@ setup(
     install_requires=['setuptools', 'numpy', 'scipy', 'numba', 'pin', 'example-robot-data',
                       'PyYAML', 'tqdm', 'mcap',
                       'mcap-ros2-support', 'rosbags', 'matplotlib', 'pyarrow', 'ray', 'optuna',
-                      'cmaes'],
+                      'cmaes', 'foxglove-sdk'],
     zip_safe=True,
     maintainer='robot_vib_ctrl developers',
     maintainer_email='dev@robot-vib-ctrl.invalid',

@@ -2,8 +2,10 @@
 Benchmark of robot_vib_ctrl.recording on a synthetic 25 s, 1 kHz, 7-topic run.
 
 Prints figures only: encode cost, full RunWriter cost, raw mcap Writer cost
-per compression, and read throughput, each the best of REPEAT runs (the
-machine may be shared). Run: ``python bench/bench_recording.py``.
+per compression, read throughput, and the cost of the viewer's transforms (/tf per
+joint-state sample: Pinocchio frame placements + TFMessage encoding + MCAP write, per arm),
+each the best of REPEAT runs (the machine may be shared).
+Run: ``python bench/bench_recording.py``.
 """
 
 import os
@@ -152,6 +154,34 @@ def bench_read(path):
               f'({count} msgs in {elapsed:.3f} s)')
 
 
+def bench_transforms(directory):
+    """Print the cost of /tf per joint-state sample, and per simulated second at 1 kHz, 100 Hz."""
+    from robot_vib_ctrl.core import arm_urdf, describe
+    from robot_vib_ctrl.recording import RunTransforms
+    samples = 5000
+    print(f'/tf per joint-state sample (RunTransforms, {samples} samples):')
+    for arm in ('paper', 'ur5e', 'panda'):
+        text, _ = arm_urdf(arm)
+        joints = describe({'urdf': arm}).joints
+        q = np.sin(np.arange(samples)[:, None] * 1e-3 + np.arange(len(joints)))
+        rows = q.tolist()
+        path = Path(directory, f'tf_{arm}')
+        with RunWriter(path, overwrite=True) as writer:
+            tf = RunTransforms(text, joints, writer, rate=0)
+            tf.start(0)
+            fk = best_time(lambda tf=tf, rows=rows: [tf.links.moving(r) for r in rows])
+            full = best_time(lambda tf=tf, rows=rows: [tf.joint_state(i * 1_000_000, r)
+                                                       for i, r in enumerate(rows)])
+            goal = best_time(lambda tf=tf, rows=rows: [tf.x_des(i * 1_000_000, r[:3])
+                                                       for i, r in enumerate(rows)])
+            fk, full, goal = (v / samples * 1e6 for v in (fk, full, goal))
+        per_s = {rate: (full + goal) * rate / 1e3 for rate in (1000, 100)}
+        print(f'  {arm:6s} {len(tf.links.moving_frames)} moving, {len(tf.links.static)} '
+              f'static: frames {fk:5.1f} us, + encode and write {full:5.1f} us, x_des '
+              f'{goal:4.1f} us; per simulated second {per_s[1000]:5.1f} ms at 1 kHz, '
+              f'{per_s[100]:4.1f} ms at 100 Hz (the default tf_rate)')
+
+
 def main():
     stamps, signals = synthetic_run()
     with tempfile.TemporaryDirectory() as directory:
@@ -159,6 +189,7 @@ def main():
         path = bench_write(stamps, signals, directory)
         bench_mcap_writer(stamps, encoded, directory)
         bench_read(path)
+        bench_transforms(directory)
 
 
 if __name__ == '__main__':

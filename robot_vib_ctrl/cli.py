@@ -276,6 +276,11 @@ def add_ros_parser(sub) -> None:
     r.add_argument('--realtime-priority', type=int, default=None, metavar='P',
                    help="realtime mode: SCHED_FIFO priority of the loop's nodes, 0 = off "
                         '[40]; needs root or an rtprio limit')
+    r.add_argument('--live', action='store_true',
+                   help='serve the run to Foxglove / Lichtblick while it runs (WebSocket on '
+                        '127.0.0.1; layout: docs/foxglove_layout.json)')
+    r.add_argument('--live-port', type=int, default=None, metavar='P',
+                   help='port of the live view, 0 = any free one [8765]')
     r.set_defaults(func=cmd_ros)
 
 
@@ -307,6 +312,18 @@ def cmd_ros(args) -> int:
     priority = args.realtime_priority
     if priority is None:
         priority = REALTIME_PRIORITY if args.mode == 'realtime' else 0
+    node_params = None
+    if args.live or args.live_port is not None:
+        if args.no_record:
+            print('robot_vib_ctrl ros: error: --live is served by the recorder: drop '
+                  '--no-record', file=sys.stderr)
+            return 2
+        if args.live_port is not None and not 0 <= args.live_port <= 65535:
+            print(f'robot_vib_ctrl ros: error: --live-port {args.live_port}: a port is in '
+                  '0..65535 (0: any free one)', file=sys.stderr)
+            return 2
+        node_params = {'recorder': {'live': True, **(
+            {'live_port': args.live_port} if args.live_port is not None else {})}}
     bar, update = (progress_bar(f'{args.config} over ROS ({args.mode})') if not args.quiet
                    else (None, None))
     try:
@@ -314,7 +331,8 @@ def cmd_ros(args) -> int:
                      mode=args.mode,
                      record=not args.no_record, ground_truth=args.ground_truth,
                      timeout=args.timeout, progress=update, priority=priority,
-                     reference='internal' if args.internal_reference else 'topics')
+                     reference='internal' if args.internal_reference else 'topics',
+                     node_params=node_params, on_live=_announce(bar) if node_params else None)
     except ValueError as exc:
         if bar is not None:
             bar.close()
@@ -351,6 +369,16 @@ def cmd_ros(args) -> int:
             print(format_metrics(metrics))
             print(f'{"run file":<12}{res.run_dir}  (robot_vib_ctrl report {res.run_dir})')
     return 0 if res.ok else 1
+
+
+def _announce(bar):
+    """Return ``on_live(text)``: print the live view's URL above the progress bar."""
+    def on_live(text):
+        if hasattr(bar, 'write'):                # a tqdm bar: the line goes above it
+            bar.write(text, file=sys.stderr)
+        else:
+            print(text, file=sys.stderr, flush=True)
+    return on_live
 
 
 def add_controller_option(parser) -> None:

@@ -11,28 +11,45 @@ from pathlib import Path
 
 from . import topics as T
 from .core import (
+    describe,
     load_scenario,
     Measurement,
     PluginError,
+    robot_description,
     run_metadata,
     run_metrics,
     RunData,
+    section,
     simulate,
 )
-from .recording import RunWriter
+from .recording import RunTransforms, RunWriter
 from .stamps import seconds_to_ns
 
 
 class RunFileSink:
-    """Writes every recorded tick of the closed loop as ROS messages into a :class:`RunWriter`."""
+    """
+    Writes every recorded tick of the closed loop as ROS messages into a :class:`RunWriter`.
 
-    def __init__(self, writer: RunWriter, joints, labels, ground_truth: bool = True):
+    With ``transforms`` (a :class:`RunTransforms` on the same writer) also what a 3D viewer
+    needs: ``/robot_description`` and ``/tf_static`` at the first tick, ``/tf`` at its rate.
+    """
+
+    def __init__(self, writer: RunWriter, joints, labels, ground_truth: bool = True,
+                 transforms: RunTransforms | None = None):
         self.w, self.joints, self.labels, self.gt = writer, list(joints), labels, ground_truth
+        self.tf = transforms
 
     def tick(self, m: Measurement, qd_c, x_des, xd_des, c) -> None:
         """Write one sample of every topic, stamped with simulation time."""
         w, ns = self.w, seconds_to_ns(m.t)
         w.write_joint_state(T.JOINT_STATES, ns, self.joints, m.q, m.qd, m.effort)
+        tf = self.tf
+        if tf is not None:
+            tf.start(ns)
+            if tf.joint_state_due(ns):
+                tf.joint_state(ns, m.q)
+            if tf.x_des_due(ns):
+                tf.x_des(ns, x_des)
         w.write_float64_array(T.COMMANDS, ns, qd_c)
         w.write_point(T.EE_POSITION, ns, T.BASE_FRAME, m.x)
         w.write_point(T.X_DES, ns, T.BASE_FRAME, x_des)
@@ -75,9 +92,12 @@ def run_scenario(config: str, overrides: list[str] | None = None, *, seed: int |
     from .core import scenario_controller
     ctrl = scenario_controller(scenario)
     labels, joints = ctrl.labels(), list(ctrl.joints)
+    urdf = robot_description(describe(section(scenario['sim_robot'], 'robot'),
+                                      'sim_robot.robot.'))
     with RunWriter(out, metadata={T.RUN_METADATA: run_metadata(scenario, seed)},
                    overwrite=overwrite) as writer:
-        sink = RunFileSink(writer, joints, labels, ground_truth)
+        sink = RunFileSink(writer, joints, labels, ground_truth,
+                           RunTransforms(urdf, joints, writer))
         try:
             result = simulate(scenario, seed=seed, sink=sink, progress=progress)
         except PluginError as exc:        # the file closes with what was recorded

@@ -115,7 +115,9 @@ def test_offline_run_over_the_file_size_limit_ends_with_one_line(tmp_path):
                                  round(t * 1e9))
     ticks = counts[T.JOINT_STATES]
     assert abs(ticks - (round(t * 1000) + 1)) <= 1        # 1 kHz from t = 0
-    assert all(ticks - 1 <= c <= ticks for c in counts.values()), counts  # whole ticks
+    # whole ticks (the viewer's topics aside: /tf at 100 Hz, the description once)
+    assert all(ticks - 1 <= c <= ticks for topic, c in counts.items()
+               if topic not in ('/tf', '/tf_static', T.ROBOT_DESCRIPTION)), counts
     print(f'stopped at t={t} s ({n} messages, {size} bytes) after {wall:.1f} s: {lines[-1]}')
 
 
@@ -343,5 +345,6 @@ def test_recorder_node_over_the_file_size_limit_exits_with_one_fatal_line(tmp_pa
     n, t = int(m['n']), float(m['t'])
     run, counts = _check_recovered(_recover_as_told(m['command'], tmp_path), n,
                                    round(t * 1e9))
-    assert set(counts) == {T.JOINT_STATES, T.EE_POSITION} and n > 1000, counts
+    viewer = {'/tf', '/tf_static', T.ROBOT_DESCRIPTION}            # the transforms beside
+    assert set(counts) - viewer == {T.JOINT_STATES, T.EE_POSITION} and n > 1000, counts
     print(f'recorder stopped at t={t} s ({n} messages): {last}')

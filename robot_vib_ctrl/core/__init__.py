@@ -72,6 +72,9 @@ _EXPORTS = {
     'parse_urdf': 'model.urdf',
     'shipped_arms': 'model.urdf',
     'write_urdf': 'model.urdf',
+    # model.frames
+    'LinkTransforms': 'model.frames',
+    'viewer_urdf': 'model.frames',
     # model.robot
     'Robot': 'model.robot',
     # robot.brakes

@@ -15,11 +15,22 @@ from .encoders import (
     JointStateEncoder,
     POINT_STAMPED,
     PointStampedEncoder,
+    TF_MESSAGE,
+    TFMessageEncoder,
     VECTOR3_STAMPED,
     Vector3StampedEncoder,
 )
 from .reader import find_mcap, read_run, Run, RunFileError, TopicData
 from .recover import recover, RecoverReport
+from .transforms import (
+    Decimator,
+    DEFAULT_TF_RATE,
+    RunTransforms,
+    string_cdr,
+    TF,
+    TF_STATIC,
+    X_DES_FRAME,
+)
 from .writer import (
     check_run_dir,
     DEFAULT_CHUNK_SIZE,
@@ -31,6 +42,15 @@ from .writer import (
 
 __all__ = [
     'DEFAULT_CHUNK_SIZE',
+    'DEFAULT_TF_RATE',
+    'Decimator',
+    'RunTransforms',
+    'string_cdr',
+    'TF',
+    'TF_MESSAGE',
+    'TF_STATIC',
+    'TFMessageEncoder',
+    'X_DES_FRAME',
     'FLOAT64_MULTI_ARRAY',
     'Float64ArrayEncoder',
     'JOINT_STATE',

@@ -24,6 +24,7 @@ JOINT_STATE = 'sensor_msgs/msg/JointState'
 FLOAT64_MULTI_ARRAY = 'std_msgs/msg/Float64MultiArray'
 POINT_STAMPED = 'geometry_msgs/msg/PointStamped'
 VECTOR3_STAMPED = 'geometry_msgs/msg/Vector3Stamped'
+TF_MESSAGE = 'tf2_msgs/msg/TFMessage'
 
 ENCAPSULATION = b'\x00\x01\x00\x00'
 JOINT_STATE_FIELDS = ('position', 'velocity', 'effort')
@@ -74,9 +75,9 @@ class CdrLayout:
         self.uint32(len(data))
         self.template += data
 
-    def stamp(self):
-        """Append the builtin_interfaces/Time slot ``'stamp'``."""
-        self._slot('stamp', 4, 'iI', _STAMP_DTYPE)
+    def stamp(self, name='stamp'):
+        """Append a builtin_interfaces/Time slot (default name ``'stamp'``)."""
+        self._slot(name, 4, 'iI', _STAMP_DTYPE)
 
     def float64s(self, name, count, *, sequence=True):
         """
@@ -199,6 +200,29 @@ def xyz_stamped_layout(frame_id):
     """Layout of geometry_msgs/msg/PointStamped or Vector3Stamped (slot 'data')."""
     layout = _header_layout(frame_id)
     layout.float64s('data', 3, sequence=False)
+    return layout
+
+
+def tf_message_layout(frames):
+    """
+    Layout of a tf2_msgs/msg/TFMessage.
+
+    Parameters
+    ----------
+    frames : sequence of (str, str)
+        ``(frame_id, child_frame_id)`` of each transform; transform k has the slots
+        ``stamp<k>`` and ``transform<k>`` (translation x, y, z, then rotation x, y, z, w).
+
+    """
+    if not frames:
+        raise ValueError('a TFMessage layout needs at least one transform')
+    layout = CdrLayout()
+    layout.uint32(len(frames))
+    for k, (parent, child) in enumerate(frames):
+        layout.stamp(f'stamp{k}')
+        layout.string(parent)
+        layout.string(child)
+        layout.float64s(f'transform{k}', 7, sequence=False)
     return layout
 
 
@@ -362,3 +386,49 @@ class Vector3StampedEncoder(PointStampedEncoder):
     """
 
     msgtype = VECTOR3_STAMPED
+
+
+class TFMessageEncoder:
+    """
+    Encoder for tf2_msgs/msg/TFMessage with fixed frame ids, every transform at one stamp.
+
+    Parameters
+    ----------
+    frames : sequence of (str, str)
+        ``(frame_id, child_frame_id)`` of each transform, shape (k,).
+
+    """
+
+    msgtype = TF_MESSAGE
+
+    def __init__(self, frames):
+        self.frames = tuple((str(p), str(c)) for p, c in frames)
+        self._pack, self._consts = tf_message_layout(self.frames).packer()
+
+    def encode(self, stamp_ns, transforms):
+        """
+        Encode one message.
+
+        Parameters
+        ----------
+        stamp_ns : int
+            Header stamp of every transform [ns].
+        transforms : array_like, shape (k, 7)
+            Per transform: translation [m], then the rotation quaternion x, y, z, w.
+
+        Returns
+        -------
+        bytes
+            CDR message with encapsulation header.
+
+        """
+        rows = np.asarray(transforms, float).tolist()
+        if len(rows) != len(self.frames) or any(len(r) != 7 for r in rows):
+            raise ValueError(f'TFMessage: {len(self.frames)} transforms of 7 values expected, '
+                             f'got shape {np.shape(transforms)}')
+        sec, nsec = divmod(stamp_ns, NS_PER_S)
+        args = []
+        for c_stamp, c_frames, row in zip(self._consts[::2], self._consts[1::2], rows,
+                                               strict=True):
+            args += (c_stamp, sec, nsec, c_frames, *row)
+        return self._pack(*args)

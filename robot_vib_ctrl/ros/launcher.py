@@ -54,6 +54,7 @@ FAULT_GRACE = 10.0
 _RTF = re.compile(r'real-time factor ([0-9.]+)')
 _PROGRESS = re.compile(r'progress: t=([0-9.]+) s')
 _WAITS = re.compile(r'tick 0 waits for: ([^\n]*)')
+_LIVE = re.compile(r'live view: [^\n]*')
 
 
 @dataclass
@@ -287,7 +288,8 @@ def launch(scenario: str = 'ros', overrides: list[str] | None = None, duration: 
            mode: str = 'lockstep', record: bool = True, ground_truth: bool = False,
            timeout: float | None = None, stop_timeout: float = 5.0,
            reference: str = 'topics', node_params: dict | None = None,
-           python: str = sys.executable, progress=None, priority: int = 0) -> LaunchResult:
+           python: str = sys.executable, progress=None, priority: int = 0,
+           on_live=None) -> LaunchResult:
     """
     Run a scenario over ROS with one process per node; return when it is over.
 
@@ -326,6 +328,9 @@ def launch(scenario: str = 'ros', overrides: list[str] | None = None, duration: 
     progress : callable, optional
         ``progress(t_sim, duration)``, called while the run goes on with the simulation time
         of the sim's latest progress line (one per simulated second).
+    on_live : callable, optional
+        ``on_live(text)``, called once with the recorder's ``live view: <url> ...`` line
+        (when its ``live`` parameter is set, through ``node_params``).
 
     """
     if priority and mode != 'realtime':
@@ -368,6 +373,11 @@ def launch(scenario: str = 'ros', overrides: list[str] | None = None, duration: 
                 break                                  # a node failed: stop the others
             if all(codes[n] is not None for n in finishers):
                 break
+            if on_live is not None and 'recorder' in procs:
+                line = _live_line(logdir / 'recorder.log')
+                if line:
+                    on_live(line)
+                    on_live = None
             if progress is not None:
                 t_sim, waits = _sim_progress(logdir / 'sim_robot.log')
                 if t_sim is not None:
@@ -393,6 +403,16 @@ def launch(scenario: str = 'ros', overrides: list[str] | None = None, duration: 
                         logdir=logdir, run_dir=run_dir, wall_time=wall,
                         real_time_factor=float(match[-1]) if match else None,
                         killed=killed, stopped=stopped, timed_out=timed_out, robot=robot)
+
+
+def _live_line(log: Path) -> str:
+    """Return the recorder's ``live view: ...`` line ('' while it has not logged it)."""
+    try:
+        text = log.read_text(errors='replace')
+    except FileNotFoundError:
+        return ''
+    match = _LIVE.search(text)
+    return match.group(0) if match else ''
 
 
 def exit_text(code: int | None) -> str:

@@ -23,8 +23,21 @@ aside) has a publisher (or after ``discovery_timeout``); with the sim's ``min_su
 counting it, tick 0 is not published before the recorder listens.  With ``stop_after`` > 0
 it exits by itself once every topic has reached that simulation time (``grace`` s at most
 after ``/joint_states`` did).
+
+Transforms (``transforms``, on by default): the recorder also reads the robot's
+``/robot_description`` (latched; waited for at start like a topic) and records what a 3D viewer
+needs (:class:`robot_vib_ctrl.recording.RunTransforms`): the URDF with primitives for meshes,
+``/tf_static`` at the first joint state, and ``/tf`` at ``tf_rate`` Hz of simulation time (the
+joints, from the joint state's positions with Pinocchio, and the frame ``x_des``, each stamped
+with its sample's stamp).  Only the kept joint states are deserialised.  An x_des transform is
+written once the joint state of its stamp is in, after that joint state's transforms, so two
+runs of one seed write identical files.
+
+Live view (``live``): the same messages go to a foxglove-sdk WebSocket server on
+``live_host:live_port`` (:class:`robot_vib_ctrl.ros.live.LiveView`); its URL is logged.
 """
 
+from collections import deque
 import importlib
 import json
 import struct
@@ -33,14 +46,16 @@ import time
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
-from std_msgs.msg import Float64MultiArray
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, String
 
 from .. import topics as T
 from ..core import load_scenario, run_metadata
-from ..recording import RunWriteError, RunWriter
+from ..recording import RunTransforms, RunWriteError, RunWriter, TF
 from ..stamps import NS_PER_S, seconds_to_ns
 from . import conversions as cv
-from .runtime import NodeError, PackageNode, POLL_PERIOD, run, STATUS_SUB_QOS
+from .live import cdr_point
+from .runtime import LATCHED_QOS, NodeError, PackageNode, POLL_PERIOD, run, STATUS_SUB_QOS
 
 DEFAULT_TOPICS = [T.JOINT_STATES, T.EE_POSITION, T.X_DES, T.XD_DES, T.COMMANDS,
                   T.ADAPTIVE_STATE, T.TICK_STATS, T.ROBOT_MODE]
@@ -54,6 +69,9 @@ _STAMP = {1: struct.Struct('<iI'), 0: struct.Struct('>iI')}    # by CDR endianne
 #: a stamp within this of stop_after counts as the last tick [ns]
 STAMP_TOLERANCE_NS = 1000
 RECORDER_METADATA = 'robot_vib_ctrl.recorder'
+#: once every topic has a publisher, wait this long for a /robot_description that has none
+#: yet [s] (it is discovered with the robot's other topics)
+DESCRIPTION_WAIT = 2.0
 #: the recorder's readers: reliable, transient local (the run's writers are: a reader that a
 #: writer matches only after the first ticks still gets them from its history), and a deep
 #: reader history: DDS acknowledges a sample once it is in this history, so the writers (depth
@@ -126,6 +144,8 @@ class RecorderNode(PackageNode):
         if set(self.wait_for) - set(topics):
             raise NodeError(f'parameter wait_for names topics not recorded: '
                             f'{sorted(set(self.wait_for) - set(topics))}')
+        self._types = {t: T.TYPES[t] for t in topics}
+        self._setup_transforms()                 # a busy live port: before the run file
         metadata = self._run_metadata()
         self._write_error = None                 # the RunWriteError that ended the recording
         try:
@@ -133,7 +153,6 @@ class RecorderNode(PackageNode):
         except (ValueError, RunWriteError) as exc:
             raise NodeError(str(exc)) from None
         self._end_ns = seconds_to_ns(self.stop_after) if self.stop_after > 0 else None
-        self._types = {t: T.TYPES[t] for t in topics}
         self._msg_classes = {t: message_class(ty) for t, ty in self._types.items()}
         self._subs = {}
         self._js_stamps: list[int] = []
@@ -151,6 +170,36 @@ class RecorderNode(PackageNode):
         self._gate = self.create_wall_timer(POLL_PERIOD, self._poll_publishers)
         self.get_logger().info(f'recording {topics} to {output}')
 
+    def _setup_transforms(self) -> None:
+        """Declare the transform and live parameters; read /robot_description if they need it."""
+        self.transforms = self.declare_own('transforms')
+        self.tf_rate = self.declare_own('tf_rate')
+        live = self.declare_own('live')
+        host, port = self.declare_own('live_host'), self.declare_own('live_port')
+        live_rate = self.declare_own('live_rate')
+        self._description = None                 # the robot's URDF, once received
+        self._others_ready = None                # when every topic had a publisher (monotonic)
+        self._tf = None                          # RunTransforms, from the first joint state
+        self._tf_failed = False
+        self._x_des_pending = deque()            # (stamp, x_des CDR) awaiting its joint state
+        self.live = None
+        if live:
+            from .live import LiveError, LiveView
+            try:
+                self.live = LiveView(self._types, host, port, live_rate)
+            except LiveError as exc:
+                raise NodeError(str(exc)) from None
+            self.get_logger().info(
+                f'live view: {self.live.url} (Foxglove: open connection > Foxglove WebSocket; '
+                f'{self.live.app_url()})')
+        if self.transforms or live:
+            self._description_sub = self.create_subscription(
+                String, T.ROBOT_DESCRIPTION, self._on_description, LATCHED_QOS)
+
+    def _on_description(self, msg) -> None:
+        if self._description is None:
+            self._description = msg.data
+
     def _subscribe(self, topic: str) -> None:
         self._subs[topic] = self.create_subscription(
             self._msg_classes[topic], topic, lambda data, t=topic: self._on_message(t, data),
@@ -161,6 +210,13 @@ class RecorderNode(PackageNode):
         missing = [t for t, s in self._subs.items()
                    if s.get_publisher_count() < 1 and t not in OPTIONAL]
         missing += [t for t in self.wait_for if self._count[t] == 0 and t not in missing]
+        if self._description is None and (self.transforms or self.live) and not missing:
+            # a robot without /robot_description (a driver) delays the start by this much
+            now = time.monotonic()
+            self._others_ready = self._others_ready or now
+            if (self._description_sub.get_publisher_count() > 0
+                    or now - self._others_ready < DESCRIPTION_WAIT):
+                missing.append(T.ROBOT_DESCRIPTION)
         timed_out = time.monotonic() - self._t0 > self.discovery_timeout
         if missing and not timed_out:
             return
@@ -198,13 +254,17 @@ class RecorderNode(PackageNode):
             if self._end_ns is not None and ns > self._end_ns + STAMP_TOLERANCE_NS:
                 return              # past the end (the lockstep reference runs one tick ahead)
             self._last_stamp[topic] = ns
-            self._writer.write(topic, msgtype, ns, data)
+            self._put(topic, ns, data)
             if topic == T.JOINT_STATES:
                 self._check_gap(ns)
                 self._js_stamps.append(ns)
                 now = time.perf_counter()
                 self._wall = [self._wall[0] or now, now]
+                self._joint_transforms(ns, data)
                 self._flush_queues()
+            elif topic == T.X_DES and (self.transforms or self.live):
+                self._x_des_pending.append((ns, data))
+                self._x_des_transforms()
         elif topic == T.TICK_STATS:
             try:
                 ns = tick_stats_time_ns(data)
@@ -212,16 +272,65 @@ class RecorderNode(PackageNode):
                 self.get_logger().warn(f'{topic}: malformed batch ({exc}): not recorded')
                 return
             self._last_stamp[topic] = ns
-            self._writer.write(topic, msgtype, ns, data)
+            self._put(topic, ns, data)
         elif topic == T.ROBOT_MODE:
             ns = self._js_stamps[-1] if self._js_stamps else 0
             self._last_stamp[topic] = ns
-            self._writer.write(topic, msgtype, ns, data)
+            self._put(topic, ns, data)
         else:
             self._queued[topic].append(data)
             self._flush_queues()
         if self._end_ns is not None:
             self._check_done()
+
+    def _put(self, topic: str, ns: int, data: bytes) -> None:
+        """Write a recorded message, and serve it live."""
+        self._writer.write(topic, self._types[topic], ns, data)
+        if self.live is not None:
+            self.live.send(topic, ns, data)
+
+    def _joint_transforms(self, ns: int, data: bytes) -> None:
+        """Write /robot_description and /tf_static once, then the joints' /tf at its rate."""
+        tf = self._tf
+        if tf is None:
+            if self._tf_failed or self._description is None:
+                return
+            names = deserialize_message(data, JointState).name
+            try:
+                tf = self._tf = RunTransforms(
+                    self._description, names, self._writer if self.transforms else None,
+                    self.tf_rate)
+            except ValueError as exc:
+                self._tf_failed = True
+                self.get_logger().error(f'no transforms: {exc}')
+                return
+            for topic, _, cdr in tf.start(ns):
+                if self.live is not None:
+                    self.live.latch(topic, ns, cdr)
+        if tf.joint_state_due(ns):
+            cdr = tf.joint_state(ns, deserialize_message(data, JointState).position)
+            if self.live is not None:
+                self.live.send(TF, ns, cdr)
+        self._x_des_transforms()
+
+    def _x_des_transforms(self, last: bool = False) -> None:
+        """
+        Write the x_des /tf of each x_des whose joint state is in (``last``: of every one).
+
+        So an x_des transform always follows the joint transforms of its stamp in the file.
+        """
+        tf, pending = self._tf, self._x_des_pending
+        if tf is None:
+            if self._tf_failed or last:
+                pending.clear()
+            return
+        newest = self._js_stamps[-1] if self._js_stamps else -1
+        while pending and (last or pending[0][0] <= newest):
+            ns, data = pending.popleft()
+            if tf.x_des_due(ns):
+                cdr = tf.x_des(ns, cdr_point(data))
+                if self.live is not None:
+                    self.live.send(TF, ns, cdr)
 
     def _check_gap(self, ns: int) -> None:
         """
@@ -255,7 +364,7 @@ class RecorderNode(PackageNode):
                     ns = stamps[-1]
                 else:
                     break
-                self._writer.write(topic, self._types[topic], ns, queue.pop(0))
+                self._put(topic, ns, queue.pop(0))
                 self._last_stamp[topic] = ns
 
     def _check_done(self) -> None:
@@ -327,6 +436,7 @@ class RecorderNode(PackageNode):
             for data in queue:
                 writer.write(topic, self._types[topic], stamps[-1] if stamps else 0, data)
             queue.clear()
+        self._x_des_transforms(last=True)
         w0, w1 = self._wall
         sim = ((stamps[-1] - stamps[0]) * 1e-9) if len(stamps) > 1 else 0.0
         wall = (w1 - w0) if w0 is not None else 0.0
@@ -338,8 +448,10 @@ class RecorderNode(PackageNode):
             'real_time_factor': repr(sim / wall) if wall > 0 else 'nan'})
 
     def destroy_node(self):
-        """Close the run file (if :meth:`on_exit` did not), then the node."""
+        """Close the run file (if :meth:`on_exit` did not) and the live view, then the node."""
         self._close_run()
+        if getattr(self, 'live', None) is not None:
+            self.live.close()
         return super().destroy_node()
 
 

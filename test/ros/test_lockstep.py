@@ -95,12 +95,45 @@ def test_lockstep_equals_offline_sampled_run(runs, offline):
     assert np.max(np.abs(state['data'] - offline.c)) <= 1e-9
 
 
+#: messages per topic besides the ticks: once, and /tf at 100 Hz (the arm, then x_des)
+ONCE = {T.ROBOT_MODE: 1, T.ROBOT_DESCRIPTION: 1, '/tf_static': 1,
+        '/tf': 2 * (round(DURATION * 100) + 1)}
+
+
 def test_same_seed_gives_identical_payloads(runs):
     a, b = (_payloads(r.run_dir) for r in runs)
     assert set(a) == set(b)
     for topic in a:
-        assert len(a[topic]) == len(b[topic]) == (1 if topic == T.ROBOT_MODE else TICKS), topic
+        assert len(a[topic]) == len(b[topic]) == ONCE.get(topic, TICKS), topic
         assert a[topic] == b[topic], f'{topic} differs between two runs with the same seed'
+
+
+def test_the_viewer_topics_equal_those_of_the_offline_run_file(runs, tmp_path):
+    # the recorder computes /tf from the joint states it receives, the offline writer from
+    # the simulation's (equal to 1e-9: see above); the transforms themselves are checked
+    # against the URDF's kinematics in test/test_tf_recording.py
+    from rosbags.highlevel import AnyReader
+
+    from robot_vib_ctrl.offline import run_scenario
+    run_scenario('ros', [f'run.duration={DURATION}'], out=tmp_path / 'offline',
+                 ground_truth=False)
+    ros, offline = _payloads(runs[0].run_dir), _payloads(tmp_path / 'offline')
+    for topic in (T.ROBOT_DESCRIPTION, '/tf_static'):
+        assert ros[topic] == offline[topic], topic
+
+    def transforms(run_dir):
+        out = []
+        with AnyReader([run_dir]) as bag:
+            for conn, t, raw in bag.messages([c for c in bag.connections if c.topic == '/tf']):
+                for tr in bag.deserialize(raw, conn.msgtype).transforms:
+                    v, r = tr.transform.translation, tr.transform.rotation
+                    out.append((t, tr.header.stamp.sec, tr.header.stamp.nanosec,
+                                tr.header.frame_id, tr.child_frame_id,
+                                np.array([v.x, v.y, v.z, r.x, r.y, r.z, r.w])))
+        return out
+    a, b = transforms(runs[0].run_dir), transforms(tmp_path / 'offline')
+    assert [x[:5] for x in a] == [x[:5] for x in b]
+    assert max(np.max(np.abs(x[5] - y[5])) for x, y in zip(a, b, strict=True)) <= 1e-9
 
 
 def test_nothing_hidden_is_published_or_logged(runs):

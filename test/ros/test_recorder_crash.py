@@ -35,6 +35,8 @@ from robot_vib_ctrl.ros.runtime import LOCKSTEP_SUB_QOS
 
 TOPICS = [T.JOINT_STATES, T.EE_POSITION, T.COMMANDS, T.ADAPTIVE_STATE]
 RECORDERS = ('killed', 'int', 'term')
+#: what the recorder adds for 3D viewers (from /robot_description and the joint states)
+VIEWER = {'/tf', '/tf_static', T.ROBOT_DESCRIPTION}
 #: MCAP message record = opcode 1 + length 8 + channel 2 + sequence 4 + log/publish time 16
 RECORD_OVERHEAD = 31
 MS = 1_000_000
@@ -73,8 +75,9 @@ def _check_complete_run(run_dir):
     run = read_run(run_dir)
     counts = {topic: len(td) for topic, td in run.topics.items()}
     received = json.loads(run.metadata[RECORDER_METADATA]['counts'])
-    assert set(counts) == set(TOPICS)
-    assert counts == listed == _rosbags_counts(run_dir) == received
+    assert set(counts) == set(TOPICS) | VIEWER
+    assert counts == listed == _rosbags_counts(run_dir)
+    assert {topic: counts[topic] for topic in TOPICS} == received
     assert meta['message_count'] == sum(counts.values())
     assert T.RUN_METADATA in run.metadata             # the configuration went in too
     stamps = run.get(T.JOINT_STATES).t_ns
@@ -154,7 +157,7 @@ def test_recorder_killed_interrupted_or_terminated_mid_run(node_process, probe, 
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 0 and 'stopped at:' in out.stdout, out.stdout + out.stderr
     salvaged = _payloads(tmp_path / 'salvaged')
-    assert set(salvaged) == set(TOPICS)
+    assert set(salvaged) == set(TOPICS) | VIEWER
     lost_bytes, lost = 0, {}
     for topic in TOPICS:
         got = salvaged[topic]

@@ -454,6 +454,19 @@ RECORDER_NODE = {
     'scenario': Param('str', '', 'scenario the run was started with, stored in the run file '
                       '(empty: none)'),
     'overrides': Param('strs', [], 'its section.key=value overrides'),
+    'transforms': Param('bool', True, 'also record /robot_description (meshes replaced by '
+                        'primitives), /tf_static and /tf (the links, from the URDF of '
+                        '/robot_description, and the frame x_des), for 3D viewers'),
+    'tf_rate': _f(100.0, 'rate of /tf, in simulation time (0: at every joint state)', 'Hz',
+                  low=0.0, high=1e6),
+    'live': Param('bool', False, 'serve the run live to Foxglove / Lichtblick (foxglove-sdk '
+                  'WebSocket server, subprotocol foxglove.sdk.v1)'),
+    'live_host': Param('str', '127.0.0.1', 'address the live server binds (127.0.0.1: this '
+                       'machine only)'),
+    'live_port': Param('int', 8765, 'TCP port of the live server (0: any free port; the log '
+                       'says which)', low=0, high=65535),
+    'live_rate': _f(100.0, 'live: at most this many messages per simulated second on each '
+                    'loop topic (0: every message)', 'Hz', low=0.0, high=1e6),
 }
 
 #: node name -> its own parameters
