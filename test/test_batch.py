@@ -16,6 +16,8 @@ def same_metrics(a: dict, b: dict, tol: float = 1e-9) -> None:
         vb = b[key]
         if isinstance(va, dict):
             same_metrics(va, vb, tol)
+        elif isinstance(va, list) and va and isinstance(va[0], str):
+            assert va == vb, key
         elif isinstance(va, (list, float)) and va is not None:
             np.testing.assert_allclose(np.array(vb, float), np.array(va, float), rtol=0,
                                        atol=tol, err_msg=key)
@@ -36,6 +38,8 @@ def test_a_row_is_the_single_run_over_25_s_with_the_limits_acting(controller):
     assert np.abs(batch.kept['x_tilde'][1] - single.x_tilde).max() <= 1e-9
     assert batch.single == [False, False] and batch.diverged == [None, None]
     same_metrics(run_metrics(single), batch.metrics[1])
+    assert batch.metrics[1]['firmware_limited_s'] > 0.0          # counted, as in the single run
+    assert batch.metrics[1]['firmware_faults'] == []
     assert batch.metrics[0]['seed'] == 3 and batch.metrics[1]['seed'] == 4
     assert batch.metrics[0]['max_err_steady'] != batch.metrics[1]['max_err_steady']
 
@@ -67,6 +71,7 @@ def test_a_row_that_a_strict_limit_stops_is_run_alone():
     assert batch.single == [True, True]
     for row, seed in enumerate([1, 2]):
         same_metrics(run_metrics(simulate(sc, seed=seed)), batch.metrics[row], tol=0)
+        assert batch.metrics[row]['firmware_faults'][0].startswith('velocity limit')
 
 
 def test_a_diverging_row_is_reported_with_its_time_as_the_single_run_does():

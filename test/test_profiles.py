@@ -86,6 +86,18 @@ def test_franka_s_rate_limiter_smooths_the_same_step_into_a_motion():
     assert r.mode == 'RUNNING'
     assert applied[-1, 1] == pytest.approx(0.05)
     assert np.abs(np.diff(applied[:, 1])).max() / T <= 7.5
+    limited = r.stats()['limited_periods']
+    assert 5 <= limited <= 20              # the jerk-limited ramp (about 7 ms), then the step held
+    assert applied[-1, 1] == 0.05                              # held exactly, not to rounding
+
+
+def test_a_command_within_the_limits_passes_the_rate_limiter_unchanged():
+    r, T, _ = robot('franka', 'sim_robot.limits.rate_limiter=true')
+    k = np.arange(2000)
+    smooth = np.outer(0.1 * np.sin(2 * np.pi * 0.5 * k * T), np.ones(7))   # 0.5 Hz, 0.1 rad/s
+    applied = drive(r, lambda i: smooth[i], len(k))
+    np.testing.assert_array_equal(applied, smooth)
+    assert r.stats()['limited_periods'] == 0
 
 
 def test_lost_packets_past_the_limit_stop_the_robot_with_the_reason():

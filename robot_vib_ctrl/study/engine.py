@@ -82,6 +82,8 @@ SCALARS = {
     'peak_cmd_steady': 'max_i max|qd_ci| over the last 10 s [rad/s]',
     'cmd_limited_s': 'time max_i |qd_ci| was at the command limit [s]',
     'cmd_limited_until': 'the last time at the command limit [s]',
+    'firmware_limited_s': "time the firmware's limits changed the held command [s]",
+    'firmware_faults': 'faults of the firmware (reflexes, stops)',
 }
 
 
@@ -116,6 +118,10 @@ def flatten_metrics(m: dict[str, Any] | None, n: int) -> dict[str, Any]:
     out['peak_cmd_steady'] = _max(m.get('max_cmd_steady'))
     for key in ('cmd_limited_s', 'cmd_limited_until'):
         out[key] = np.nan if m.get(key) is None else float(m[key])
+    out['firmware_limited_s'] = float(m.get('firmware_limited_s', np.nan))
+    faults = m.get('firmware_faults')
+    out['firmware_faults'] = np.nan if faults is None else float(len(faults))
+    out['firmware_fault_names'] = json.dumps(faults or [])
     out['duration'] = float(m.get('duration', np.nan))
     out['final_estimates'] = json.dumps(m.get('final_estimates', {}))
     return out

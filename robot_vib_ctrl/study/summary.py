@@ -77,7 +77,8 @@ def summarize(rows: list[dict[str, Any]], case_ids: list[str]) -> dict[str, Any]
 
 
 def markdown(summary: dict[str, Any], metrics=('steady_max_err', 'mean_sq_err_steady',
-                                                 'peak_cmd')) -> str:
+                                                 'peak_cmd', 'cmd_limited_s',
+                                                 'firmware_limited_s', 'firmware_faults')) -> str:
     """Return the summary as Markdown tables, one per metric."""
     lines = []
     for name in metrics:

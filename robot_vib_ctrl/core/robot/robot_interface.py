@@ -280,6 +280,7 @@ class RobotInterface:
         sup = self.supervisor
         return {'commands_received': self.commands, 'rejected': dict(sup.rejected),
                 'rejected_total': int(sum(sup.rejected.values())),
+                'limited_periods': sup.limited,
                 'superseded': self.superseded, 'max_applied_command': self.max_applied,
                 'faults': list(sup.faults), 'robot_mode': sup.mode,
                 'commands_lost': self.lost, 'cycles_without_command': self.missing,

@@ -253,16 +253,21 @@ def rate_limit(u: FloatArray, prev: FloatArray, prev_acc: FloatArray, limits: Li
 
     What libfranka's ``limitRate`` does on the client side (an approximation: the limits
     minus a small margin, no position-dependent velocity limits).
+
+    A joint within every limit keeps its command exactly (not ``prev + a T``, which may differ
+    from it in the last bit): a command the limiter changed is one it limited.
     """
     margin = 1.0 - 1e-3
-    a = (np.asarray(u, float) - prev) / period
+    u = np.asarray(u, float)
+    a0 = (u - prev) / period
+    a = a0
     if limits.jerk is not None:
         step = np.asarray(limits.jerk, float) * margin * period
         a = np.clip(a, prev_acc - step, prev_acc + step)
     amax = np.asarray(limits.acceleration, float) * margin
     a = np.clip(a, -amax, amax)
     vmax = np.asarray(limits.velocity, float) * margin
-    return np.clip(prev + a * period, -vmax, vmax)
+    return np.clip(np.where(a == a0, u, prev + a * period), -vmax, vmax)
 
 
 def violates(u: FloatArray, prev: FloatArray, limits: Limits, period: float,
@@ -392,6 +397,7 @@ class Supervisor:
         self.last_valid: float | None = None   # time of the last valid command (None: disarmed)
         self.last_bad: float | None = None     # time of the last malformed command
         self.rejected: Counter = Counter()
+        self.limited = 0                    # RUNNING periods the limits changed the command
         self._since_valid: Counter = Counter()   # malformed since the last valid command
         self.faults: list[str] = []
 
@@ -505,10 +511,13 @@ class Supervisor:
             if self.limits.policy is LimitPolicy.SHAPE:
                 self.applied = shape(np.asarray(target, dtype=float), self.applied,
                                      self.limits, self.period)
+                self.limited += self.applied is not target and not np.array_equal(
+                    self.applied, target)
                 return self.applied
             u = np.array(target, dtype=float)
             if self.limits.rate_limiter and u.size == self.n:
                 u = rate_limit(u, self.applied, self.acc, self.limits, self.period)
+                self.limited += not np.array_equal(u, target)
             why = violation(u, self.applied, self.limits, self.period, self.acc)
             if why is None:
                 self.applied = u

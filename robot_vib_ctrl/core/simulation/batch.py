@@ -87,6 +87,7 @@ class BatchRobot:
         self.Y0 = self.Y.copy()
         self.applied = zeros.copy()            # command the hidden loops hold
         self.acc = zeros.copy()                # its change per second in the last period
+        self.limited = np.zeros(self.rows, int)   # periods the limits changed the command
         self._queue: deque = deque([zeros.copy()] * int(delay_periods))
         self.steps = 0
         self._no_K_v = np.zeros((n, n))
@@ -134,10 +135,14 @@ class BatchRobot:
         before = self.applied
         if self.limits.policy is LimitPolicy.SHAPE:
             self.applied = shape(target, self.applied, self.limits, self.period)
+            if self.applied is not target:
+                self.limited += np.any(self.applied != target, axis=1)
             stopped = np.zeros(self.rows, bool)
         else:
             if self.limits.rate_limiter:
-                target = rate_limit(target, self.applied, self.acc, self.limits, self.period)
+                u = rate_limit(target, self.applied, self.acc, self.limits, self.period)
+                self.limited += np.any(u != target, axis=1)
+                target = u
             stopped = violates(target, self.applied, self.limits, self.period, self.acc)
             self.applied = np.where(stopped[:, None], 0.0, target)
         if self.limits.needs_acceleration:
@@ -353,7 +358,7 @@ def simulate_batch(scenario: Mapping[str, Mapping[str, Any]], seeds: Sequence[in
                  for i, (label, _) in enumerate(labels)}
         metrics.append(metrics_record(fold.result(b), fold.samples, 0,
                                       None if step is None else step[b], period, final, [],
-                                      config))
+                                      config, limited_s=float(robot.limited[b] * T)))
     out = {name: np.stack(v, axis=1) for name, v in kept.items()}
     if keep:
         out['t'] = np.array(t_rec)

@@ -133,8 +133,13 @@ def run_metrics(r: RunData) -> dict[str, Any]:
                          command_limit_of(r.config))
     step = (np.abs(np.diff(r.qd_c, axis=0)).max(axis=0) if len(r.t_cmd) > 1 else None)
     period = float(np.median(np.diff(r.t_cmd))) if len(r.t_cmd) > 1 else None
+    firmware = r.info.get('firmware') or {}
+    limited = firmware.get('limited_periods')
     m = metrics_record(m, int(ok.sum()), int((~ok).sum()), step, period,
-                       {k: v[-1] for k, v in r.estimates.items() if len(v)}, r.missing, r.config)
+                       {k: v[-1] for k, v in r.estimates.items() if len(v)}, r.missing, r.config,
+                       limited_s=(None if limited is None
+                                  else float(limited) / float(r.info['control_rate'])),
+                       faults=firmware.get('faults'))
     if r.tick_stats:
         s = r.tick_stats
         m.update(tick_stats_metrics(s['t'], s['fresh'], s['command_age'], s['tick_interval']))
@@ -143,7 +148,9 @@ def run_metrics(r: RunData) -> dict[str, Any]:
 
 def metrics_record(tracking: dict[str, Any], samples: int, missing_samples: int,
                    max_cmd_step: FloatArray | None, control_period: float | None,
-                   final: dict[str, FloatArray], missing, config: dict) -> dict[str, Any]:
+                   final: dict[str, FloatArray], missing, config: dict, *,
+                   limited_s: float | None = None,
+                   faults: list[str] | None = None) -> dict[str, Any]:
     """
     Return the record :func:`run_metrics` prints, from its parts (the batched rollouts too).
 
@@ -163,6 +170,11 @@ def metrics_record(tracking: dict[str, Any], samples: int, missing_samples: int,
         What the run lacks.
     config : dict
         The run's configuration (gives the run settings).
+    limited_s : float, optional
+        Time the firmware's limits changed the held command (shaped, rate-limited) [s], as
+        ``firmware_limited_s`` (offline runs; a ROS recording does not carry it).
+    faults : list of str, optional
+        The firmware's faults (reflexes, stops), as ``firmware_faults``.
 
     Returns
     -------
@@ -178,6 +190,9 @@ def metrics_record(tracking: dict[str, Any], samples: int, missing_samples: int,
     if 'Theta_hat' in final:
         m['final_estimates']['|Theta_hat|'] = float(np.linalg.norm(final['Theta_hat']))
     m['missing'] = list(missing)
+    if limited_s is not None:
+        m['firmware_limited_s'] = limited_s
+        m['firmware_faults'] = list(faults or [])
     m.update(_settings(config))
     return m
 
