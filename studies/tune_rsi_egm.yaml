@@ -3,7 +3,9 @@
 # training seeds of the steady max_j |x~_j| (last 10 s of 15 s).  Every trial: the command
 # within the derived command limit (the scaling acting <= 0.5 s), never changed by the
 # firmware (no shaping, no stop), at 250 Hz and at half the rate (125 Hz, four periods:
-# 32 ms of delay).
+# 32 ms of delay), where it must stay bounded (<= 1e-2 m: no trial of a first tuning stayed
+# below 1e-3 m there; the steady error at 250 Hz is >= 1.6e-3 m with or without that
+# condition, the 16 ms of delay against the vibration).
 #   robot_vib_ctrl tune studies/tune_rsi_egm.yaml     -> tuning/tune_rsi_egm/best.yaml
 scenario: ros
 set: [sim_robot.profile=rsi_egm, run.duration=15]
@@ -27,6 +29,6 @@ constraints:
 conditions:
   - name: 125Hz
     set: [run.control_rate=125, run.record_rate=125]
-    constraints: {steady_max_err: 1.0e-3, cmd_limited_s: 0.5, firmware_limited_s: 0.0,
+    constraints: {steady_max_err: 1.0e-2, cmd_limited_s: 0.5, firmware_limited_s: 0.0,
                   firmware_faults: 0}
 pareto: peak_cmd_steady

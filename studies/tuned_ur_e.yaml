@@ -1,4 +1,4 @@
-# config/tuned_ur_e.yaml on 100 vibration seeds never used in tuning (tuning: 0-3 and
+# config/tuned_ur_e.yaml on 100 vibration seeds never used in tuning (tuning: 0-5 and
 # 1000-1019): 25 s at the profile's own rate (500 Hz, one period of delay), 100 s, and half
 # the rate (250 Hz) with the same gains.
 #   robot_vib_ctrl study studies/tuned_ur_e.yaml        -> studies/tuned_ur_e/

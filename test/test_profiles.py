@@ -157,7 +157,12 @@ def test_the_batch_runs_a_profile_as_the_single_run_does(profile, extra):
         assert batch.single == [True, True]
 
 
-@pytest.mark.parametrize('tuned', ['tuned_ur_e'])
+#: time the firmware may change a tuned profile's command [s]: never, but franka's rate
+#: limiter (on, as libfranka's limitRate) smooths the law's first steps
+FIRMWARE_LIMITED = {'tuned_ur_e': 0.0}
+
+
+@pytest.mark.parametrize('tuned', sorted(FIRMWARE_LIMITED))
 def test_a_tuned_profile_stays_within_its_limits(tuned):
     """A few seeds of 5 s (the 100-seed figures are studies/tuned_<profile>.yaml's)."""
     from robot_vib_ctrl.core import simulate_rows
@@ -167,5 +172,7 @@ def test_a_tuned_profile_stays_within_its_limits(tuned):
     for m, why in zip(rows.metrics, rows.diverged, strict=True):
         assert why is None
         assert max(m['max_cmd']) <= limit * (1 + 1e-12)
-        assert not m.get('cmd_limited_s')               # never clipped
+        assert m['cmd_limited_s'] <= 0.5                # the law's own scaling: the start only
+        assert m['firmware_limited_s'] <= FIRMWARE_LIMITED[tuned], m['firmware_limited_s']
+        assert m['firmware_faults'] == []
     assert not any(rows.single)                          # no stop, no reflex: all batched

@@ -1,9 +1,10 @@
 # The paper's law tuned for the ur_e profile (UR5e, 500 Hz, one period of delay), the V.1 task
-# scaled to the arm (the derived circle), commands within its command limit (1.57 rad/s):
-#   robot_vib_ctrl tune studies/tune_ur_e.yaml --out tuning/tune_ur_e   (80 trials, ~7 min)
+# scaled to the arm (the derived circle): commands within its command limit (1.57 rad/s), never
+# shaped or stopped by the firmware, at 500 Hz and at half the rate (250 Hz):
+#   robot_vib_ctrl tune studies/tune_ur_e.yaml --out tuning/tune_ur_e   (60 trials, ~30 min)
 # is tuning/tune_ur_e/best.yaml, copied here; checked on 100 seeds never used in tuning by
 #   robot_vib_ctrl study studies/tuned_ur_e.yaml   (docs/study.md, 'Robot profiles')
-# objective steady_max_err over train_seeds [0, 1, 2, 3]
+# objective steady_max_err over train_seeds [0, 1, 2, 3, 4, 5]
 sim_robot:
   ros__parameters:
     seed: 1
@@ -67,21 +68,21 @@ controller:
   ros__parameters:
     type: adaptive_nn
     varpi: 0.001
-    varrho0: 88.95895407737086
-    varrho1: 1.3682960931672
-    varrho2: 3.917361684722447
-    eps: 0.1190695387501589
+    varrho0: 74.46897843222126
+    varrho1: 0.9641913095950487
+    varrho2: 3.834729481100874
+    eps: 0.2112283229165153
     lambda1: 0.1
     lambda2: 10.0
     lambda3: 3.0
-    lambda4: 22.711072374487554
+    lambda4: 16.944988140003055
     gamma1: 0.0
     gamma2: 0.01
     gamma3: 0.01
     gamma4: 0.01
     beta_hat0: 0.04
     Theta_hat0: 0.4
-    Upsilon_hat0: 0.019554065566755083
+    Upsilon_hat0: 0.1501289237048944
     pinv_damping: 0.01
     projection:
       enabled: true
