@@ -6,7 +6,8 @@ jitter, and CPU per node.  Prints figures, asserts nothing.
 
     ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST python bench/bench_ros.py [--duration 3]
         [--domain-id 190] [--rates 1000 500] [--quick] [--priority 40] [--record]
-        [--lockstep-only] [--executor rclpy] [--profile DIR]
+        [--lockstep-only | --realtime-only] [--controller plain] [--executor rclpy]
+        [--profile DIR] [--py-spy DIR]
 
 ``--record`` adds the recorder (the README's main job: four processes, lockstep, 1 kHz).
 
@@ -58,10 +59,14 @@ def node_command(name: str, executor: str = 'lean', profile: str | None = None) 
 
 def run_loop(mode: str, rate: float, reference: str, duration: float, domain: int,
              priority: int = 0, timeout: float = 120.0, record: bool = False,
-             executor: str = 'lean', profile: str | None = None) -> dict:
+             executor: str = 'lean', profile: str | None = None,
+             controller: str = 'package', py_spy: str | None = None) -> dict:
     """
     Run sim_robot + controller (+ reference, + recorder) once.
 
+    ``controller`` 'plain' runs examples/plain_controller.py (a user's own rclpy node, at the
+    same SCHED_FIFO priority through ``chrt``) instead of the package's controller;
+    ``py_spy`` DIR records each node with py-spy (collapsed stacks, ``DIR/<mode>-<node>.txt``).
     Return the sim's stats and CPU per node.
     """
     with tempfile.TemporaryDirectory(prefix='bench_ros_') as tmp:
@@ -71,17 +76,27 @@ def run_loop(mode: str, rate: float, reference: str, duration: float, domain: in
                               duration, mode=mode, reference=reference,
                               priority=priority if mode == 'realtime' else 0,
                               record_dir=d / 'run' if record else None,
-                              node_params={'sim_robot': {'stats_file': str(stats_file)}})
+                              node_params={'sim_robot': {
+                                  'stats_file': str(stats_file),
+                                  # the plain controller does not read /ee_position
+                                  **({'min_subscribers': 0} if controller == 'plain' else {})}})
         env = node_env(domain, d)
         names = (['sim_robot', 'controller'] + (['reference'] if reference == 'topics' else [])
                  + (['recorder'] if record else []))
         procs = {}
         for name in names:
+            if name == 'controller' and controller == 'plain':
+                cmd = [sys.executable, str(ROOT / 'examples' / 'plain_controller.py')]
+                if priority and mode == 'realtime':
+                    cmd = ['chrt', '-f', str(priority), *cmd]
+            else:
+                cmd = [*node_command(name, executor, profile), '--ros-args',
+                       '--params-file', str(params)]
             with open(d / f'{name}.log', 'wb') as out:
                 procs[name] = subprocess.Popen(
-                    [*node_command(name, executor, profile), '--ros-args',
-                     '--params-file', str(params)], stdout=out, stderr=subprocess.STDOUT,
+                    cmd, stdout=out, stderr=subprocess.STDOUT,
                     stdin=subprocess.DEVNULL, env=env, cwd=str(d), start_new_session=True)
+        spies: list = []
         cpu0, last = {}, {}
         deadline = time.monotonic() + timeout
         try:
@@ -93,12 +108,14 @@ def run_loop(mode: str, rate: float, reference: str, duration: float, domain: in
                 if not cpu0 and 'peers connected' in (d / 'sim_robot.log').read_text(
                         errors='replace'):
                     cpu0 = dict(last)
+                    if py_spy:                   # from tick 0 on: the loop, not the start-up
+                        spies = spy(procs, Path(py_spy), mode)
                 time.sleep(0.02)
         finally:
             for p in procs.values():
                 if p.poll() is None:
                     p.send_signal(signal.SIGINT)
-            for p in procs.values():
+            for p in [*procs.values(), *spies]:
                 try:
                     p.wait(timeout=10)
                 except subprocess.TimeoutExpired:
@@ -113,6 +130,20 @@ def run_loop(mode: str, rate: float, reference: str, duration: float, domain: in
         return stats
 
 
+def spy(procs: dict, out_dir: Path, mode: str) -> list:
+    """Start py-spy on each node (collapsed stacks of busy threads: out_dir/<mode>-<node>.txt)."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    spies = []
+    for name, p in procs.items():
+        with open(out_dir / f'{mode}-{name}.log', 'wb') as out:
+            spies.append(subprocess.Popen(
+                [str(Path(sys.executable).parent / 'py-spy'), 'record', '--pid', str(p.pid),
+                 '--format', 'raw', '--rate', '200', '--nonblocking', '-o',
+                 str(out_dir / f'{mode}-{name}.txt')],
+                stdout=out, stderr=subprocess.STDOUT, start_new_session=True))
+    return spies
+
+
 def fmt_ms(d: dict | None, key: str) -> str:
     v = (d or {}).get(key)
     return f'{v * 1e3:.3f}' if v is not None else 'n/a'
@@ -123,7 +154,8 @@ def runs(mode, a, refs):
     for rate in a.rates:
         for ref in refs:
             s = run_loop(mode, rate, ref, a.duration, a.domain_id, a.priority,
-                         record=a.record, executor=a.executor, profile=a.profile)
+                         record=a.record, executor=a.executor, profile=a.profile,
+                         controller=a.controller, py_spy=a.py_spy)
             if 'error' in s:
                 print(f'| {rate:g} | {ref} | failed: {s["error"]!r} |')
                 continue
@@ -143,32 +175,42 @@ def main() -> int:
     ap.add_argument('--executor', choices=('lean', 'rclpy'), default='lean',
                     help="the nodes' executor (rclpy: SingleThreadedExecutor, to compare)")
     ap.add_argument('--profile', metavar='DIR', help='each node writes DIR/<node>.prof')
+    ap.add_argument('--py-spy', metavar='DIR',
+                    help='record each node with py-spy into DIR/<mode>-<node>.txt')
+    ap.add_argument('--controller', choices=('package', 'plain'), default='package',
+                    help="plain: examples/plain_controller.py, a user's own rclpy node "
+                         '(realtime only)')
     ap.add_argument('--lockstep-only', action='store_true', help='no realtime runs')
+    ap.add_argument('--realtime-only', action='store_true', help='no lockstep runs')
     a = ap.parse_args()
     refs = ['internal'] if a.quick else ['topics', 'internal']
     print(f'# bench_ros: {a.duration:g} s simulated per run, {os.cpu_count()} CPUs, '
           f'domain {a.domain_id}, SCHED_FIFO priority {a.priority}, executor '
           f'{a.executor}, recorder {"on" if a.record else "off"}')
-    print('\n## lockstep: real-time factor (sim time / wall time of the loop)\n')
-    print('| rate [Hz] | reference | RTF | command wait p50 / p99 [ms] | CPU/tick [ms] |')
-    print('|---|---|---|---|---|')
-    for rate, ref, s, cpu in runs('lockstep', a, refs):
-        w = s.get('command_wait_s')
-        print(f'| {rate:g} | {ref} | {s["real_time_factor"]:.2f} | {fmt_ms(w, "p50")} / '
-              f'{fmt_ms(w, "p99")} | {cpu} |')
+    if not a.realtime_only:
+        print('\n## lockstep: real-time factor (sim time / wall time of the loop)\n')
+        print('| rate [Hz] | reference | RTF | command wait p50 / p99 [ms] | CPU/tick [ms] |')
+        print('|---|---|---|---|---|')
+        for rate, ref, s, cpu in runs('lockstep', a, refs):
+            w = s.get('command_wait_s')
+            print(f'| {rate:g} | {ref} | {s["real_time_factor"]:.2f} | {fmt_ms(w, "p50")} / '
+                  f'{fmt_ms(w, "p99")} | {cpu} |')
     if a.lockstep_only:
         return 0
     print('\n## realtime: sim free-running on the wall clock\n')
+    print('Targets at 1 kHz (issue 17): fresh >= 0.99, p99 age <= 2 periods, no tick more than '
+          'one period late (late: interval > 1.5 periods), RTF 1.00 +- 0.01.\n')
     print('| rate [Hz] | reference | fresh ratio | command age p50 / p99 [ms] | '
-          'tick interval error p50 / p99 [ms] | late ticks | RTF | faults | CPU/tick [ms] |')
+          'tick interval error p50 / p99 / max [ms] | late ticks | RTF | faults | '
+          'CPU/tick [ms] |')
     print('|---|---|---|---|---|---|---|---|---|')
     for rate, ref, s, cpu in runs('realtime', a, refs):
         age, jit = s.get('command_age_s'), s.get('tick_interval_error_s')
         fresh = s.get('fresh_ratio')
         print(f'| {rate:g} | {ref} | {fresh if fresh is None else round(fresh, 4)} | '
               f'{fmt_ms(age, "p50")} / {fmt_ms(age, "p99")} | {fmt_ms(jit, "p50")} / '
-              f'{fmt_ms(jit, "p99")} | {s.get("late_ticks")} | '
-              f'{s["real_time_factor"]:.2f} | {len(s["faults"])} | {cpu} |')
+              f'{fmt_ms(jit, "p99")} / {fmt_ms(jit, "max")} | {s.get("late_ticks")} | '
+              f'{s["real_time_factor"]:.3f} | {len(s["faults"])} | {cpu} |')
     return 0
 
 

@@ -159,7 +159,7 @@ def test_the_batch_runs_a_profile_as_the_single_run_does(profile, extra):
 
 #: time the firmware may change a tuned profile's command [s]: never, but franka's rate
 #: limiter (on, as libfranka's limitRate) smooths the law's first steps
-FIRMWARE_LIMITED = {'tuned_ur_e': 0.0}
+FIRMWARE_LIMITED = {'tuned_ur_e': 0.0, 'tuned_franka': 0.2, 'tuned_rsi_egm': 0.0}
 
 
 @pytest.mark.parametrize('tuned', sorted(FIRMWARE_LIMITED))

@@ -45,6 +45,7 @@ from ..core import (
 )
 from ..stamps import ns_to_seconds
 from . import conversions as cv
+from . import wire
 from .parameters import SectionParameters
 from .runtime import (
     COMMAND_PUB_QOS,
@@ -139,19 +140,25 @@ class ControllerNode(PackageNode):
         self.declare_own('joints', list(self.joints))
         self._warm_up()
         self._labels = self._ctrl.labels()
-        self._order = cv.JointOrder(self.joints)
+        # inputs arrive as raw CDR (raw=True), read without rclpy message objects (wire.py)
+        self._read_js = wire.JointStateReader(self.joints)
+        self._read_point = wire.XyzStampedReader()
+        self._read_vector = wire.vector3_reader()
         self._c = self._ctrl.initial_state()
         self._zero = np.zeros(len(self.joints))
+        self._cmd_msg = Float64MultiArray()      # reused: publish serialises synchronously
+        self._state_encoder = wire.Float64ArrayEncoder(self._labels)
 
         self._pub_cmd = self.create_publisher(Float64MultiArray, T.COMMANDS, COMMAND_PUB_QOS)
         self._pub_state = (self.create_publisher(Float64MultiArray, T.ADAPTIVE_STATE,
                                                  COMMAND_PUB_QOS) if self._labels else None)
         qos = LOCKSTEP_SUB_QOS if self.mode == 'lockstep' else REALTIME_SUB_QOS
-        self.create_subscription(JointState, T.JOINT_STATES, self._on_js, qos)
-        self.create_subscription(PointStamped, T.EE_POSITION, self._on_ee, qos)
+        self.create_subscription(JointState, T.JOINT_STATES, self._on_js, qos, raw=True)
+        self.create_subscription(PointStamped, T.EE_POSITION, self._on_ee, qos, raw=True)
         if self._ref is None:
-            self.create_subscription(PointStamped, T.X_DES, self._on_x_des, qos)
-            self.create_subscription(Vector3Stamped, T.XD_DES, self._on_xd_des, qos)
+            self.create_subscription(PointStamped, T.X_DES, self._on_x_des, qos, raw=True)
+            self.create_subscription(Vector3Stamped, T.XD_DES, self._on_xd_des, qos,
+                                     raw=True)
         self._n_inputs = len(_INPUTS) if self._ref is None else 2     # js, x
         self._pending: dict[int, dict] = {}      # lockstep: stamp ns -> inputs received
         self._latest: dict = {}                  # realtime: latest of each input
@@ -198,24 +205,33 @@ class ControllerNode(PackageNode):
                 pass
 
     # ----------------------------------------------------------------------------- inputs
-    def _on_js(self, msg: JointState) -> None:
+    def _on_js(self, raw: bytes) -> None:
         try:
-            value = self._order(msg)
+            ns, q, qd = self._read_js(raw)
         except ValueError as exc:
             self.counters['bad_joint_states'] += 1
             self.get_logger().error(f'{exc}: ignored ({self.counters["bad_joint_states"]} so '
                                     'far)', throttle_duration_sec=WARN_PERIOD)
             return
-        self._input(cv.stamp_ns(msg.header.stamp), 'js', value)
+        self._input(ns, 'js', (q, qd))
 
-    def _on_ee(self, msg: PointStamped) -> None:
-        self._input(cv.stamp_ns(msg.header.stamp), 'x', cv.point_xyz(msg))
+    def _on_ee(self, raw: bytes) -> None:
+        ns, x = self._read_point(raw)
+        self._input(ns, 'x', x)
 
-    def _on_x_des(self, msg: PointStamped) -> None:
-        self._input(cv.stamp_ns(msg.header.stamp), 'x_des', cv.point_xyz(msg))
+    def _on_x_des(self, raw: bytes) -> None:
+        ns, x_des = self._read_point(raw)
+        self._input(ns, 'x_des', x_des)
 
-    def _on_xd_des(self, msg: Vector3Stamped) -> None:
-        self._input(cv.stamp_ns(msg.header.stamp), 'xd_des', cv.vector3_xyz(msg))
+    def _on_xd_des(self, raw: bytes) -> None:
+        ns, xd_des = self._read_vector(raw)
+        self._input(ns, 'xd_des', xd_des)
+
+    def _publish_command(self, u) -> None:
+        """Publish joint velocities ``u`` on the command topic (one reused message)."""
+        msg = self._cmd_msg
+        msg.data = cv.to_array(u)
+        self._pub_cmd.publish(msg)
 
     def _input(self, ns: int, key: str, value) -> None:
         if self.mode == 'realtime':
@@ -289,7 +305,7 @@ class ControllerNode(PackageNode):
             x_des, xd_des = self._ref(ns_to_seconds(ns))
         else:
             x_des, xd_des = inputs['x_des'], inputs['xd_des']
-        if not all(np.all(np.isfinite(v)) for v in (q, qd, inputs['x'], x_des, xd_des)):
+        if not np.isfinite(np.concatenate((q, qd, inputs['x'], x_des, xd_des))).all():
             # a NaN/inf input is not stepped (the law could hide it in a finite command)
             self.counters['non_finite_inputs'] += 1
             self.get_logger().error(
@@ -317,12 +333,12 @@ class ControllerNode(PackageNode):
                 f'zero velocity instead ({self.counters["non_finite_commands"]} so far)',
                 throttle_duration_sec=WARN_PERIOD)
             u, c_next = self._zero, c
-        self._pub_cmd.publish(cv.float64_array_msg(u))
+        self._publish_command(u)
         if self._pub_state is not None and (self.mode == 'lockstep'
                                             or self._pub_state.get_subscription_count() > 0):
             # realtime: not built nor sent when nobody listens (lockstep: always, the
             # recorder pairs it by count)
-            self._pub_state.publish(cv.float64_array_msg(c, self._labels))
+            self._pub_state.publish(self._state_encoder.encode(c))
         self._c = c_next
         self._last_ns = ns
         self.steps += 1

@@ -19,6 +19,13 @@ service responses sent by the executor, exceptions from a callback propagate out
 (``spin_until_future_complete``), several nodes, callback groups (everything is mutually
 exclusive, as in a single-threaded executor).  The nodes of this package need none of these.
 
+Per wake-up it does as little Python as it can (docs/realtime.md): the entity lists are
+collected again only after the node said they changed (rclpy calls ``executor.wake()`` on every
+create/destroy, so the executor registers itself as the node's executor); the QoS event
+handlers (one or two per publisher and subscription, a dozen or more per node, which only log
+incompatible-QoS warnings) join the wait set at most every :data:`EVENT_POLL_PERIOD` s instead of
+on every wake-up, so such a warning comes up to that much later.
+
 With ``batch_period`` (a passive node such as the recorder) it waits at least that long between
 two wake-ups and then takes *every* message that arrived: one wake-up for many messages.  A
 wake-up costs far more CPU than a message (bench/bench_dds.py), and a passive observer does not
@@ -27,10 +34,15 @@ need low latency; the messages wait in the DDS reader history meanwhile.
 
 from itertools import chain
 import threading
+import time
 
+from rclpy.event_handler import EventHandler
 from rclpy.guard_condition import GuardCondition
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.subscription import Subscription
+
+#: QoS event handlers are waited on at most this often [s] (and the wait never blocks longer)
+EVENT_POLL_PERIOD = 0.1
 
 
 def _run_coroutine(result) -> None:
@@ -56,14 +68,35 @@ class LeanExecutor:
         self._key = None
         self._ws = None
         self._entities: dict = {}
+        self._dirty = True                      # the node's entities changed: collect again
+        self._events_due = 0.0                  # monotonic time the QoS events are due
 
     def add_node(self, node) -> bool:
-        if self._node is not None and self._node is not node:
+        if self._node is node:
+            return True
+        if self._node is not None:
             raise ValueError('LeanExecutor runs exactly one node')
         self._node = node
         self._context = node.context
         self._wake = GuardCondition(None, None, context=self._context)
+        self._dirty = True
+        node.executor = self                    # so the node calls wake() when it changes
         return True
+
+    def remove_node(self, node) -> None:
+        """Forget ``node`` (rclpy calls it when the node moves to another executor)."""
+        if node is self._node:
+            self._node = None
+            self._dirty = True
+
+    def wake(self) -> None:
+        """Collect the node's entities again before the next wait (rclpy calls it on changes)."""
+        self._dirty = True
+        if self._wake is not None:
+            try:
+                self._wake.trigger()
+            except Exception:  # noqa: BLE001 - already destroyed: spin is over anyway
+                pass
 
     def shutdown(self, timeout_sec: float | None = None) -> bool:  # noqa: ARG002 - API
         """Stop :meth:`spin` (callable from any thread)."""
@@ -77,6 +110,9 @@ class LeanExecutor:
 
     # ------------------------------------------------------------------------- wait set
     def _collect(self):
+        if not self._dirty:
+            return self._lists
+        self._dirty = False
         n = self._node
         subs, timers = list(n.subscriptions), list(n.timers)
         services, clients = list(n.services), list(n.clients)
@@ -102,7 +138,9 @@ class LeanExecutor:
                 'client': {c.handle.pointer: c for c in clients},
                 'guard_condition': {g.handle.pointer: g for g in guards},
             }
-            self._lists = (subs, timers, services, clients, guards, waitables)
+            events = [w for w in waitables if isinstance(w, EventHandler)]
+            others = [w for w in waitables if not isinstance(w, EventHandler)]
+            self._lists = (subs, timers, services, clients, guards, others, events)
         return self._lists
 
     def _ready(self, ws, kind: str):
@@ -115,7 +153,7 @@ class LeanExecutor:
 
     def spin_once(self, timeout_sec: float | None = None) -> None:
         """Wait (``None``: forever) and run every callback that is ready."""
-        subs, timers, services, clients, guards, waitables = self._collect()
+        subs, timers, services, clients, guards, waitables, events = self._collect()
         ws = self._ws
         ws.clear_entities()
         for s in subs:
@@ -131,6 +169,16 @@ class LeanExecutor:
         ws.add_guard_condition(self._wake.handle)
         for w in waitables:
             w.add_to_wait_set(ws)
+        if events:
+            now = time.monotonic()
+            if now >= self._events_due:
+                self._events_due = now + EVENT_POLL_PERIOD
+                waitables = waitables + events
+                for w in events:
+                    w.add_to_wait_set(ws)
+            # wake up in time to look at the events again, even if nothing else happens
+            timeout_sec = (EVENT_POLL_PERIOD if timeout_sec is None
+                           else min(timeout_sec, EVENT_POLL_PERIOD))
         ws.wait(-1 if timeout_sec is None else int(timeout_sec * 1e9))
         if self._stop.is_set():
             return

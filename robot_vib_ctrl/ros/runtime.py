@@ -14,11 +14,14 @@ import os
 import signal
 import sys
 import threading
+import time
 from typing import Any, Callable
 
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.logging import LoggingSeverity
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
@@ -72,6 +75,63 @@ REALTIME_SUB_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                               reliability=ReliabilityPolicy.RELIABLE,
                               durability=DurabilityPolicy.VOLATILE)
 
+
+class FastLogger:
+    """
+    A node's rclpy logger without the per-call cost of finding its caller.
+
+    rclpy's ``RcutilsLogger.log`` looks up the calling frame with ``inspect.getframeinfo`` (it
+    reads the source file) on every call, even a throttled one that logs nothing: 1-3 ms on
+    this machine, longer than a 1 kHz period (docs/realtime.md).  This one takes the caller
+    from ``sys._getframe`` and throttles per call site (``throttle_duration_sec``, the first
+    call logs), then hands the line to the same rcutils function, so the output (console,
+    /rosout, log files) is unchanged.  Other keyword filters (``once``, ``skip_first``...) go
+    to rclpy's logger; every other attribute is the wrapped logger's.
+    """
+
+    def __init__(self, logger):
+        self._logger = logger
+        self._last: dict = {}                    # call site -> when it last logged
+
+    def __getattr__(self, name):
+        return getattr(self._logger, name)
+
+    def log(self, message, severity, _depth: int = 1, **kwargs) -> bool:
+        throttle = kwargs.pop('throttle_duration_sec', None)
+        if kwargs:
+            return self._logger.log(message, severity, **kwargs)
+        if not self._logger.is_enabled_for(severity):
+            return False
+        frame = sys._getframe(_depth)            # noqa: SLF001 - the caller, cheaply
+        if throttle:
+            site, now = (frame.f_code, frame.f_lasti), time.monotonic()
+            last = self._last.get(site)
+            if last is not None and now - last < throttle:
+                return False
+            self._last[site] = now
+        _rclpy.rclpy_logging_rcutils_log(LoggingSeverity(severity), self._logger.name,
+                                         str(message), frame.f_code.co_name,
+                                         frame.f_code.co_filename, frame.f_lineno)
+        return True
+
+    def debug(self, message, **kwargs) -> bool:
+        return self.log(message, LoggingSeverity.DEBUG, _depth=2, **kwargs)
+
+    def info(self, message, **kwargs) -> bool:
+        return self.log(message, LoggingSeverity.INFO, _depth=2, **kwargs)
+
+    def warning(self, message, **kwargs) -> bool:
+        return self.log(message, LoggingSeverity.WARN, _depth=2, **kwargs)
+
+    warn = warning
+
+    def error(self, message, **kwargs) -> bool:
+        return self.log(message, LoggingSeverity.ERROR, _depth=2, **kwargs)
+
+    def fatal(self, message, **kwargs) -> bool:
+        return self.log(message, LoggingSeverity.FATAL, _depth=2, **kwargs)
+
+
 def refuse_unknown_overrides(node, extra=()) -> None:
     """
     Refuse ``-p``/``--params-file`` parameters the node does not have: rclpy ignores them.
@@ -105,6 +165,11 @@ class PackageNode(Node):
         #: parameter names the node takes from its overrides without declaring them
         self.private_parameters: set = set()
         self.finished = threading.Event()
+        self._fast_logger = FastLogger(super().get_logger())
+
+    def get_logger(self) -> FastLogger:
+        """Return the node's logger (:class:`FastLogger`: cheap enough for a control loop)."""
+        return self._fast_logger
 
     def apply_priority(self) -> None:
         """

@@ -49,6 +49,7 @@ from ..core import (
 )
 from ..stamps import seconds_to_ns
 from . import conversions as cv
+from . import wire
 from .parameters import private_overrides
 from .runtime import (
     COMMAND_PUB_QOS,
@@ -148,14 +149,13 @@ class SimRobotNode(PackageNode):
                                 if self.mode == 'realtime' else None)
         self._sub_cmd = self.create_subscription(
             Float64MultiArray, T.COMMANDS, self._on_command,
-            COMMAND_SUB_QOS if self.mode == 'lockstep' else REALTIME_COMMAND_QOS)
+            COMMAND_SUB_QOS if self.mode == 'lockstep' else REALTIME_COMMAND_QOS, raw=True)
         self.create_service(Trigger, RESET, self._on_reset)
-        # preconstructed messages (publish serialises synchronously: reuse is safe)
-        self._clock_msg = Clock()
-        self._js_msg = JointState()
-        self._js_msg.name = list(self.joints)
-        self._ee_msg = PointStamped()
-        self._ee_msg.header.frame_id = T.BASE_FRAME
+        # the tick's messages are serialised here and published as bytes, commands are read
+        # from bytes: no rclpy message objects per tick (wire.py, docs/realtime.md)
+        self._js_encoder = wire.JointStateEncoder(self.joints)
+        self._ee_encoder = wire.PointStampedEncoder(T.BASE_FRAME)
+        self._read_command = wire.Float64ArrayReader()
         self._last_tick = (int(round(self.duration / self.period)) if self.duration > 0
                            else None)
         self._awaiting = False                   # lockstep: state k out, command k not in
@@ -164,6 +164,7 @@ class SimRobotNode(PackageNode):
         self._tick_wall = None                   # lockstep: when state k was published
         self._ignored = 0
         self._t_start = None
+        self._t_end = None                       # when the last tick was done (perf_counter)
         self._gate_log = 0.0                     # when the start gate last said what it waits for
         self._match_since = None                 # lockstep gate: the commander seen, not matched
         self._freerun = None                     # lockstep: wall-clock ticks after a stop
@@ -182,7 +183,8 @@ class SimRobotNode(PackageNode):
             f'{self.mode} mode, {n} joints, control period {self.period * 1e3:g} ms, '
             f'delay {self.delay} period(s), '
             f'limits {np.array2string(np.asarray(lim.velocity), precision=3)} rad/s, '
-            f'{lim.acceleration:g} rad/s^2 ({lim.policy}), watchdog {watchdog:g} s, '
+            f'{np.array2string(np.asarray(lim.acceleration), precision=3)} rad/s^2 '
+            f'({lim.policy}), watchdog {watchdog:g} s, '
             f'stop deceleration {decel:g} rad/s^2, then brakes; waiting for peers')
 
     def _on_set_parameters(self, params) -> SetParametersResult:
@@ -262,24 +264,15 @@ class SimRobotNode(PackageNode):
     def _publish_tick(self) -> None:
         """Tick k: /clock = t_k, then /ee_position and /joint_states stamped t_k."""
         m = self._robot.measure()
-        if not (np.all(np.isfinite(m.q)) and np.all(np.isfinite(m.qd))):
+        if not np.isfinite(np.concatenate((m.q, m.qd))).all():
             raise NodeError(f'the simulation diverged: non-finite joint state at t={m.t:.4f} s')
         ns = seconds_to_ns(m.t)
-        stamp = cv.time_msg(ns)
-        self._clock_msg.clock = stamp
         if self.mode == 'lockstep' or self._pub_clock.get_subscription_count() > 0:
-            self._pub_clock.publish(self._clock_msg)     # realtime: only when someone listens
+            self._pub_clock.publish(wire.clock_cdr(ns))  # realtime: only when someone listens
         # /ee_position before /joint_states: a realtime controller steps on /joint_states
         # with the newest /ee_position, which is then the same tick's
-        ee = self._ee_msg
-        ee.header.stamp = stamp
-        ee.point.x, ee.point.y, ee.point.z = float(m.x[0]), float(m.x[1]), float(m.x[2])
-        self._pub_ee.publish(ee)
-        js = self._js_msg
-        js.header.stamp = stamp
-        js.position, js.velocity, js.effort = (cv.to_array(m.q), cv.to_array(m.qd),
-                                               cv.to_array(m.effort))
-        self._pub_js.publish(js)
+        self._pub_ee.publish(self._ee_encoder.encode(ns, m.x))
+        self._pub_js.publish(self._js_encoder.encode(ns, m.q, m.qd, m.effort))
         if self.ground_truth:
             self._pub_gt_x.publish(cv.point_msg(ns, m.x_true, T.BASE_FRAME))
             self._pub_gt_xi.publish(cv.vector3_msg(ns, m.xi, T.BASE_FRAME))
@@ -358,11 +351,11 @@ class SimRobotNode(PackageNode):
         return self._last_tick is not None and self._robot.tick >= self._last_tick
 
     # --------------------------------------------------------------------------- commands
-    def _on_command(self, msg: Float64MultiArray) -> None:
+    def _on_command(self, raw: bytes) -> None:
         now = time.monotonic()
         if self.done:
             return
-        u = cv.float64_array_data(msg)
+        u = self._read_command(raw)
         if self.mode == 'lockstep' and not self._awaiting and self._freerun is None:
             self._ignored += 1
             self.get_logger().warn(
@@ -478,7 +471,9 @@ class SimRobotNode(PackageNode):
     # ------------------------------------------------------------------------ end of run
     def stats(self) -> dict:
         """Return timing statistics and counters (also the ``stats_file``)."""
-        wall = time.perf_counter() - self._t_start if self._t_start is not None else 0.0
+        # the loop's wall time ends with its last tick, not after the acknowledgements
+        end = self._t_end if self._t_end is not None else time.perf_counter()
+        wall = end - self._t_start if self._t_start is not None else 0.0
         sim = self._robot.tick * self.period
         out = {'mode': self.mode, 'realtime_priority': self.priority,
                'control_period': self.period, 'ticks': self._robot.tick + 1,
@@ -518,6 +513,7 @@ class SimRobotNode(PackageNode):
         # a destroyed writer drops what its readers have not acknowledged: let observers that
         # lag behind (the recorder) get the last ticks before the process exits
         self.done = True                        # no more ticks; finish() below ends the run
+        self._t_end = time.perf_counter()
         self._publish_tick_stats(final=True)    # realtime: the last batch
         pubs = [self._pub_clock, self._pub_js, self._pub_ee]
         if self.ground_truth:
