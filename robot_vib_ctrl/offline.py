@@ -104,4 +104,9 @@ def run_scenario(config: str, overrides: list[str] | None = None, *, seed: int |
             raise PluginError(f'{exc}; the run up to then is in {out}') from None
         metrics = run_metrics(result)
         writer.add_metadata('robot_vib_ctrl.metrics', {'offline': json.dumps(metrics)})
+        firmware = result.info.get('firmware') or {}
+        if 'limited_periods' in firmware:
+            writer.add_metadata(T.FIRMWARE_METADATA, {
+                'limited_periods': str(int(firmware['limited_periods'])),
+                'faults': json.dumps(list(firmware['faults']))})
     return result, metrics, out

@@ -41,6 +41,8 @@ BASE_FRAME = 'base_link'
 
 #: MCAP metadata record holding a run's configuration
 RUN_METADATA = 'robot_vib_ctrl.run'
+#: MCAP metadata of an offline run: its firmware's counters (limited periods, faults)
+FIRMWARE_METADATA = 'robot_vib_ctrl.firmware'
 
 #: the end of the sim's log line when its protective stop is complete (FAULT, brakes engaged);
 #: a launch that lost a loop node waits for it before it stops the robot

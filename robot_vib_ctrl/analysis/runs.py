@@ -115,6 +115,10 @@ def load_run(path, label: str | None = None, start: float | None = None,
         data.modes = [(float(t), m.data) for t, m in zip(modes.t, modes.messages, strict=True)]
     if T.TICK_STATS in run.topics and len(run.topics[T.TICK_STATS]):
         data.tick_stats = _tick_stats(path, run.get(T.TICK_STATS))
+    firmware = run.metadata.get(T.FIRMWARE_METADATA)
+    if firmware:                                    # an offline run's firmware counters
+        data.info['firmware'] = {'limited_periods': int(firmware['limited_periods']),
+                                 'faults': json.loads(firmware['faults'])}
     return data
 
 

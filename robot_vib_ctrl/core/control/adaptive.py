@@ -152,7 +152,9 @@ def U_vector(S: FloatArray, n: int) -> FloatArray:
         U (dimensionless).
 
     """
-    return np.full(n, np.linalg.norm(S) + 1.0)
+    U = np.empty(n)                               # not np.full: less to compile (cold start)
+    U[:] = np.linalg.norm(S) + 1.0
+    return U
 
 
 @njit(cache=True)
@@ -345,7 +347,25 @@ def Upsilon_hat_rate(lam4: FloatArray, vt: FloatArray, z: FloatArray, gam4: Floa
         d Upsilon_hat / dt [1/s].
 
     """
-    return np.outer(z, lam4 * vt) - Upsilon_hat * gam4
+    # Loops, not ``np.outer(z, lam4 * vt) - Upsilon_hat * gam4``: the same operations in the
+    # same order, at a fraction of the compile time (docs/realtime.md, cold start).
+    n = z.shape[0]
+    w = lam4 * vt
+    out = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            out[i, j] = z[i] * w[j] - Upsilon_hat[i, j] * gam4[j]
+    return out
+
+
+@njit(cache=True)
+def _square(c: FloatArray, start: int, n: int) -> FloatArray:
+    """Return ``c[start:start + n*n].reshape(n, n)`` as a new array, by index loops."""
+    out = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            out[i, j] = c[start + i * n + j]
+    return out
 
 
 class LawConfig(NamedTuple):
@@ -426,7 +446,7 @@ def adaptive_law(q, qd, x, x_des, xd_des, c, units, B, cfg):
     theta_hat = c[:p].copy()
     beta_hat = c[p]
     Theta_hat = c[p + 1:p + 1 + m].copy()
-    Ups = c[p + 1 + m:].copy().reshape(n, n)
+    Ups = _square(c, p + 1 + m, n)
     J_hat, Y = kinematic_terms(units, theta_hat, qd)
     x_tilde = x - x_des
     J_pinv = pinv(J_hat, cfg.damping)
@@ -434,16 +454,28 @@ def adaptive_law(q, qd, x, x_des, xd_des, c, units, B, cfg):
     if cfg.k_null > 0.0:                          # not in the paper: the posture term
         qdr = qdr + null_space_velocity(J_hat, J_pinv, q, cfg.q_null, cfg.k_null, cfg.active)
     z = z_error(qd, qdr)
-    U = U_vector(rbf_basis(np.concatenate((q, qdr)), cfg.centres, cfg.inv_eta2), n)
+    Zb = np.empty(2 * n)                          # (q, qd_r), a loop for np.concatenate
+    for i in range(n):
+        Zb[i], Zb[n + i] = q[i], qdr[i]
+    U = U_vector(rbf_basis(Zb, cfg.centres, cfg.inv_eta2), n)
     Ub = U_bar(U, z, cfg.eps)
     Q = excitation_Q(B, z, cfg.iu0, cfg.iu1)
     vt = vartheta(beta_hat, Ub, J_hat, x_tilde, mv(Q, Theta_hat), cfg.varrho2)
     u = qd_c(qdr, Ups, vt) * cfg.active
+    # Index loops, not slice assignment, fill rate: the latter compiles numba's shape-error
+    # formatting (docs/realtime.md, cold start).
     rate = np.empty(c.shape[0])
-    rate[:p] = theta_hat_rate(cfg.lam1, Y, x_tilde, cfg.gam1, theta_hat)
+    r_theta = theta_hat_rate(cfg.lam1, Y, x_tilde, cfg.gam1, theta_hat)
+    r_Theta = Theta_hat_rate(cfg.lam3, cfg.varrho2, Q, z, cfg.gam3, Theta_hat)
+    r_Ups = Upsilon_hat_rate(cfg.lam4, vt, z, cfg.gam4, Ups)
+    for i in range(p):
+        rate[i] = r_theta[i]
     rate[p] = beta_hat_rate(cfg.lam2, z, Ub, cfg.gam2, beta_hat)
-    rate[p + 1:p + 1 + m] = Theta_hat_rate(cfg.lam3, cfg.varrho2, Q, z, cfg.gam3, Theta_hat)
-    rate[p + 1 + m:] = Upsilon_hat_rate(cfg.lam4, vt, z, cfg.gam4, Ups).ravel()
+    for i in range(m):
+        rate[p + 1 + i] = r_Theta[i]
+    for i in range(n):
+        for j in range(n):
+            rate[p + 1 + m + i * n + j] = r_Ups[i, j]
     return u, rate, x_tilde, z, qdr, U
 
 
@@ -478,13 +510,14 @@ def feedthrough_gain(c, B, U, z, cfg):
     n, m, p = z.shape[0], cfg.iu0.shape[0], cfg.p
     beta_hat = c[p]
     Theta_hat = c[p + 1:p + 1 + m].copy()
-    Ups = c[p + 1 + m:].copy().reshape(n, n)
+    Ups = _square(c, p + 1 + m, n)
     D = excitation_G(B, Theta_hat, cfg.iu0, cfg.iu1) / (4.0 * cfg.varrho2)
     for i in range(n):
         D[i, i] += beta_hat * U[i] ** 2 / cfg.eps[i] / np.cosh(U[i] * z[i] / cfg.eps[i]) ** 2
     K_v = -(Ups @ D)
     for i in range(n):
-        K_v[i, :] *= cfg.active[i]
+        for j in range(n):
+            K_v[i, j] *= cfg.active[i]
     return K_v
 
 
@@ -532,8 +565,12 @@ def adaptive_step_rows(dt, Q, QD, X, x_des, xd_des, C, units, B, cfg, command_li
     for b in range(Q.shape[0]):
         u, rate, _, _, _, _ = adaptive_law(Q[b], QD[b], X[b], x_des, xd_des, C[b], units[b],
                                            B[b], cfg)
-        U[b] = limit_command(u, command_limit)[0]
-        C_next[b] = np.minimum(np.maximum(C[b] + dt * rate, lo), hi)
+        u_lim = limit_command(u, command_limit)[0]
+        c_next = np.minimum(np.maximum(C[b] + dt * rate, lo), hi)
+        for j in range(u_lim.shape[0]):           # loops, not row assignment (cold start)
+            U[b, j] = u_lim[j]
+        for j in range(c_next.shape[0]):
+            C_next[b, j] = c_next[j]
     return U, C_next
 
 

@@ -13,7 +13,6 @@ lengths, so their Jacobians are linear in the lengths with q-only "unit" Jacobia
 
 import numpy as np
 from numpy.typing import NDArray
-import scipy.linalg
 
 from .description import BodyVector, RobotDescription
 from .kernels import (
@@ -377,6 +376,9 @@ class PhysicalGamma(GammaModel):
         probes = [rng.uniform(-np.pi, np.pi, n) for _ in range(_PROBE_SAMPLES)]
         W = np.concatenate([_unit_jacobians(robot, q, vecs).reshape(len(vecs), -1).T
                             for q in probes])
+        # Imported here, not at the top: only this model needs it (every node's start-up).
+        import scipy.linalg
+
         _, Rq, piv = scipy.linalg.qr(W, mode='economic', pivoting=True)
         tol = abs(Rq[0, 0]) * 1e-10
         rank = int(np.sum(np.abs(np.diag(Rq)) > tol))

@@ -135,10 +135,13 @@ def run_metrics(r: RunData) -> dict[str, Any]:
     period = float(np.median(np.diff(r.t_cmd))) if len(r.t_cmd) > 1 else None
     firmware = r.info.get('firmware') or {}
     limited = firmware.get('limited_periods')
+    rate = r.info.get('control_rate') or _settings(r.config).get('control_rate')
+    if rate is None:
+        limited = None
     m = metrics_record(m, int(ok.sum()), int((~ok).sum()), step, period,
                        {k: v[-1] for k, v in r.estimates.items() if len(v)}, r.missing, r.config,
                        limited_s=(None if limited is None
-                                  else float(limited) / float(r.info['control_rate'])),
+                                  else float(limited) / float(rate)),
                        faults=firmware.get('faults'))
     if r.tick_stats:
         s = r.tick_stats
