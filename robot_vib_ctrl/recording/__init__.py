@@ -26,7 +26,6 @@ from .transforms import (
     Decimator,
     DEFAULT_TF_RATE,
     RunTransforms,
-    string_cdr,
     TF,
     TF_STATIC,
     X_DES_FRAME,
@@ -38,6 +37,7 @@ from .writer import (
     recover_command,
     RunWriteError,
     RunWriter,
+    string_cdr,
 )
 
 __all__ = [

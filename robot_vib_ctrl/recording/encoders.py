@@ -25,6 +25,7 @@ FLOAT64_MULTI_ARRAY = 'std_msgs/msg/Float64MultiArray'
 POINT_STAMPED = 'geometry_msgs/msg/PointStamped'
 VECTOR3_STAMPED = 'geometry_msgs/msg/Vector3Stamped'
 TF_MESSAGE = 'tf2_msgs/msg/TFMessage'
+STRING = 'std_msgs/msg/String'
 
 ENCAPSULATION = b'\x00\x01\x00\x00'
 JOINT_STATE_FIELDS = ('position', 'velocity', 'effort')

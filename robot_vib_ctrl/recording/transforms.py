@@ -18,28 +18,20 @@ Every transform is stamped with the simulation time of its sample (viewers look 
 by ``header.stamp``), and logged at that time.
 """
 
-from rosbags.typesys import get_typestore, Stores
-
 from .. import topics as T
 from ..core import LinkTransforms, viewer_urdf
 from ..stamps import NS_PER_S
-from .encoders import TF_MESSAGE, TFMessageEncoder
+from .encoders import STRING, TF_MESSAGE, TFMessageEncoder
+from .writer import string_cdr
 
 TF = '/tf'
 TF_STATIC = '/tf_static'
-STRING = 'std_msgs/msg/String'
 #: child frame of ``base_link`` at the desired point x_des
 X_DES_FRAME = 'x_des'
 #: default rate of /tf in run files [Hz of simulation time] (bench/bench_recording.py: the
 #: cost per sample; 0 = every joint state)
 DEFAULT_TF_RATE = 100.0
 _IDENTITY = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)
-
-
-def string_cdr(text: str) -> bytes:
-    """Serialise a std_msgs/msg/String (rare messages: by rosbags)."""
-    store = get_typestore(Stores.ROS2_JAZZY)
-    return bytes(store.serialize_cdr(store.types[STRING](data=str(text)), STRING))
 
 
 class Decimator:
@@ -155,4 +147,4 @@ class RunTransforms:
         """Write the ``/tf`` of the frame x_des at ``xyz`` [m] at ``stamp_ns``; return its CDR."""
         x, y, z = (float(v) for v in xyz)
         return self._write(TF, TF_MESSAGE, stamp_ns,
-                           self._x_des.encode(stamp_ns, [(x, y, z, 0.0, 0.0, 0.0, 1.0)]))
+                           self._x_des.encode(stamp_ns, [(x, y, z, *_IDENTITY[3:])]))

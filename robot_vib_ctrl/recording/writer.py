@@ -29,10 +29,17 @@ from .encoders import (
     Float64ArrayEncoder,
     JointStateEncoder,
     PointStampedEncoder,
+    STRING,
     Vector3StampedEncoder,
 )
 
 ROSBAG2_METADATA_VERSION = 9
+
+
+def string_cdr(text: str) -> bytes:
+    """Serialise a std_msgs/msg/String (rare messages: by rosbags)."""
+    store = get_typestore(Stores.ROS2_JAZZY)
+    return bytes(store.serialize_cdr(store.types[STRING](data=str(text)), STRING))
 
 # 128 KiB of uncompressed chunk data is ~0.09 s of a real-time run (7000 msg/s of ~200 B
 # records incl. MCAP overhead = 1.4 MB/s). The file is unbuffered, so every finished chunk is
@@ -439,10 +446,7 @@ class RunWriter:
             The ``data`` field.
 
         """
-        store = get_typestore(Stores.ROS2_JAZZY)
-        msg = store.types['std_msgs/msg/String'](data=str(text))
-        self.write(topic, 'std_msgs/msg/String', log_time_ns,
-                   bytes(store.serialize_cdr(msg, 'std_msgs/msg/String')))
+        self.write(topic, STRING, log_time_ns, string_cdr(text))
 
     def write_joint_state(self, topic, stamp_ns, names, position, velocity, effort):
         """

@@ -13,7 +13,6 @@ Without a client nothing is sent, and a log costs about a microsecond (bench/ben
 """
 
 from collections import deque
-import struct
 import threading
 
 from .. import topics as T
@@ -25,6 +24,7 @@ from ..recording import (
     TF_STATIC,
     Vector3StampedEncoder,
 )
+from .wire import XyzStampedReader
 
 #: topic of the tracking error x - x_des (live only)
 X_ERROR = '/x_error'
@@ -33,18 +33,6 @@ DECIMATED = {T.JOINT_STATES, T.EE_POSITION, T.X_DES, T.XD_DES, T.COMMANDS, T.ADA
              T.GT_EE_POSITION, T.GT_BASE_ACCELERATION, X_ERROR}
 #: sent again to each new subscriber (the server keeps nothing)
 LATCHED = (T.ROBOT_DESCRIPTION, TF_STATIC)
-_ENDIAN = {1: '<', 0: '>'}
-
-
-def cdr_point(data: bytes) -> tuple[float, float, float]:
-    """Return x, y, z of a serialized geometry_msgs PointStamped or Vector3Stamped (CDR)."""
-    end = _ENDIAN[data[1] & 1]
-    (length,) = struct.unpack_from(end + 'I', data, 12)   # after the header and the stamp
-    offset = 12 + length                                   # in the body (after the header)
-    offset += -offset % 8
-    return struct.unpack_from(end + '3d', data, 4 + offset)
-
-
 class LiveError(RuntimeError):
     """The live view cannot start (a busy port, a bad host): one line."""
 
@@ -100,6 +88,7 @@ class LiveView:
         self._time_due = Decimator(rate)
         self._x_des = deque(maxlen=4096)       # (stamp, xyz) not yet older than an x sample
         self._error = Vector3StampedEncoder(T.BASE_FRAME)
+        self._read_point = XyzStampedReader()
         self._context = foxglove.Context()
         channels = dict(types)
         channels.update({TF: TF_MESSAGE, TF_STATIC: TF_MESSAGE,
@@ -175,7 +164,7 @@ class LiveView:
             queue.popleft()
         if not queue or queue[0][0] > ns:
             return
-        x, xd = cdr_point(x_data), cdr_point(queue[0][1])
+        (_, x), (_, xd) = self._read_point(x_data), self._read_point(queue[0][1])
         self._channels[X_ERROR].log(
             self._error.encode(ns, [a - b for a, b in zip(x, xd, strict=True)]), log_time=ns)
 

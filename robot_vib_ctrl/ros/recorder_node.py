@@ -54,8 +54,8 @@ from ..core import load_scenario, run_metadata
 from ..recording import RunTransforms, RunWriteError, RunWriter, TF
 from ..stamps import NS_PER_S, seconds_to_ns
 from . import conversions as cv
-from .live import cdr_point
 from .runtime import LATCHED_QOS, NodeError, PackageNode, POLL_PERIOD, run, STATUS_SUB_QOS
+from .wire import JointStateReader, XyzStampedReader
 
 DEFAULT_TOPICS = [T.JOINT_STATES, T.EE_POSITION, T.X_DES, T.XD_DES, T.COMMANDS,
                   T.ADAPTIVE_STATE, T.TICK_STATS, T.ROBOT_MODE]
@@ -182,6 +182,8 @@ class RecorderNode(PackageNode):
         self._tf = None                          # RunTransforms, from the first joint state
         self._tf_failed = False
         self._x_des_pending = deque()            # (stamp, x_des CDR) awaiting its joint state
+        self._read_js = None                     # JointStateReader, with the transforms
+        self._read_point = XyzStampedReader()
         self.live = None
         if live:
             from .live import LiveError, LiveView
@@ -304,11 +306,17 @@ class RecorderNode(PackageNode):
                 self._tf_failed = True
                 self.get_logger().error(f'no transforms: {exc}')
                 return
+            self._read_js = JointStateReader(names)
             for topic, _, cdr in tf.start(ns):
                 if self.live is not None:
                     self.live.latch(topic, ns, cdr)
         if tf.joint_state_due(ns):
-            cdr = tf.joint_state(ns, deserialize_message(data, JointState).position)
+            try:
+                _, q, _ = self._read_js(data)
+            except ValueError as exc:                # other joints mid-run: no transforms
+                self.get_logger().error(f'/tf: {exc}', throttle_duration_sec=5.0)
+                return
+            cdr = tf.joint_state(ns, q)
             if self.live is not None:
                 self.live.send(TF, ns, cdr)
         self._x_des_transforms()
@@ -328,7 +336,7 @@ class RecorderNode(PackageNode):
         while pending and (last or pending[0][0] <= newest):
             ns, data = pending.popleft()
             if tf.x_des_due(ns):
-                cdr = tf.x_des(ns, cdr_point(data))
+                cdr = tf.x_des(ns, self._read_point(data)[1])
                 if self.live is not None:
                     self.live.send(TF, ns, cdr)
 

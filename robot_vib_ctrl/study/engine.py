@@ -116,9 +116,8 @@ def flatten_metrics(m: dict[str, Any] | None, n: int) -> dict[str, Any]:
     out['peak_cmd'] = _max(m.get('max_cmd_after_10ms'))
     out['peak_cmd_step'] = _max(m.get('max_cmd_step'))
     out['peak_cmd_steady'] = _max(m.get('max_cmd_steady'))
-    for key in ('cmd_limited_s', 'cmd_limited_until'):
+    for key in ('cmd_limited_s', 'cmd_limited_until', 'firmware_limited_s'):
         out[key] = np.nan if m.get(key) is None else float(m[key])
-    out['firmware_limited_s'] = float(m.get('firmware_limited_s', np.nan))
     faults = m.get('firmware_faults')
     out['firmware_faults'] = np.nan if faults is None else float(len(faults))
     out['firmware_fault_names'] = json.dumps(faults or [])

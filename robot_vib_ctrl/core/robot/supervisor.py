@@ -168,7 +168,8 @@ def shape(u: FloatArray, prev: FloatArray, limits: Limits, period: float) -> Flo
 
     ``u`` is scaled to the velocity limit, then its change from ``prev`` to the acceleration
     limit over one period (each a scaling of the whole vector).  ``u`` and ``prev`` are one
-    command (n,) or the rows of a batch (N, n), each row shaped on its own.
+    command (n,) or the rows of a batch (N, n), each row shaped on its own.  ``u`` itself is
+    returned when no limit acts on any row (for one command: a new array is a limited one).
     """
     if u.size == 0:
         return u
@@ -509,10 +510,9 @@ class Supervisor:
     def _step(self, target: FloatArray, qd: FloatArray | None) -> FloatArray:
         if self.state is RobotMode.RUNNING:
             if self.limits.policy is LimitPolicy.SHAPE:
-                self.applied = shape(np.asarray(target, dtype=float), self.applied,
-                                     self.limits, self.period)
-                self.limited += self.applied is not target and not np.array_equal(
-                    self.applied, target)
+                u = np.asarray(target, dtype=float)
+                self.applied = shape(u, self.applied, self.limits, self.period)
+                self.limited += self.applied is not u       # shape returns u unless it limited it
                 return self.applied
             u = np.array(target, dtype=float)
             if self.limits.rate_limiter and u.size == self.n:

@@ -135,7 +135,7 @@ def run_metrics(r: RunData) -> dict[str, Any]:
     period = float(np.median(np.diff(r.t_cmd))) if len(r.t_cmd) > 1 else None
     firmware = r.info.get('firmware') or {}
     limited = firmware.get('limited_periods')
-    rate = r.info.get('control_rate') or _settings(r.config).get('control_rate')
+    rate = _settings(r.config).get('control_rate')
     if rate is None:
         limited = None
     m = metrics_record(m, int(ok.sum()), int((~ok).sum()), step, period,
