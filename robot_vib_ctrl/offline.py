@@ -22,7 +22,7 @@ from .core import (
     section,
     simulate,
 )
-from .recording import RunTransforms, RunWriter
+from .recording import RunTransforms, RunWriter, TrackingError
 from .stamps import seconds_to_ns
 
 
@@ -31,13 +31,14 @@ class RunFileSink:
     Writes every recorded tick of the closed loop as ROS messages into a :class:`RunWriter`.
 
     With ``transforms`` (a :class:`RunTransforms` on the same writer) also what a 3D viewer
-    needs: ``/robot_description`` and ``/tf_static`` at the first tick, ``/tf`` at its rate.
+    needs: ``/robot_description`` and ``/tf_static`` at the first tick, ``/tf`` at its rate;
+    with ``error`` (a :class:`TrackingError` on it) ``/x_error`` at its rate.
     """
 
     def __init__(self, writer: RunWriter, joints, labels, ground_truth: bool = True,
-                 transforms: RunTransforms | None = None):
+                 transforms: RunTransforms | None = None, error: TrackingError | None = None):
         self.w, self.joints, self.labels, self.gt = writer, list(joints), labels, ground_truth
-        self.tf = transforms
+        self.tf, self.error = transforms, error
 
     def tick(self, m: Measurement, qd_c, x_des, xd_des, c) -> None:
         """Write one sample of every topic, stamped with simulation time."""
@@ -50,6 +51,9 @@ class RunFileSink:
                 tf.joint_state(ns, m.q)
             if tf.x_des_due(ns):
                 tf.x_des(ns, x_des)
+        if self.error is not None:
+            self.error.x_des(ns, x_des)
+            self.error.x(ns, m.x)
         w.write_float64_array(T.COMMANDS, ns, qd_c)
         w.write_point(T.EE_POSITION, ns, T.BASE_FRAME, m.x)
         w.write_point(T.X_DES, ns, T.BASE_FRAME, x_des)
@@ -97,7 +101,7 @@ def run_scenario(config: str, overrides: list[str] | None = None, *, seed: int |
     with RunWriter(out, metadata={T.RUN_METADATA: run_metadata(scenario, seed)},
                    overwrite=overwrite) as writer:
         sink = RunFileSink(writer, joints, labels, ground_truth,
-                           RunTransforms(urdf, joints, writer))
+                           RunTransforms(urdf, joints, writer), TrackingError(writer))
         try:
             result = simulate(scenario, seed=seed, sink=sink, progress=progress)
         except PluginError as exc:        # the file closes with what was recorded

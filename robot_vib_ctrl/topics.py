@@ -6,6 +6,8 @@ JOINT_STATES = '/joint_states'
 COMMANDS = '/forward_velocity_controller/commands'
 EE_POSITION = '/ee_position'
 X_DES = '/x_des'
+#: the tracking error x - x_des, derived by the recorder (run files and the live view)
+X_ERROR = '/x_error'
 XD_DES = '/xd_des'
 ADAPTIVE_STATE = '/controller/adaptive_state'
 GT_BASE_ACCELERATION = '/sim_robot/ground_truth/base_acceleration'

@@ -115,9 +115,9 @@ def test_offline_run_over_the_file_size_limit_ends_with_one_line(tmp_path):
                                  round(t * 1e9))
     ticks = counts[T.JOINT_STATES]
     assert abs(ticks - (round(t * 1000) + 1)) <= 1        # 1 kHz from t = 0
-    # whole ticks (the viewer's topics aside: /tf at 100 Hz, the description once)
+    # whole ticks (the viewer's topics aside: /tf and /x_error at 100 Hz, the description once)
     assert all(ticks - 1 <= c <= ticks for topic, c in counts.items()
-               if topic not in ('/tf', '/tf_static', T.ROBOT_DESCRIPTION)), counts
+               if topic not in ('/tf', '/tf_static', T.ROBOT_DESCRIPTION, T.X_ERROR)), counts
     print(f'stopped at t={t} s ({n} messages, {size} bytes) after {wall:.1f} s: {lines[-1]}')
 
 
@@ -202,6 +202,26 @@ def test_writer_raises_one_clear_error_from_the_first_failed_write(tmp_path, dis
     x = run.get(T.EE_POSITION)['data'][:, 0]
     assert np.array_equal(x, np.arange(len(x)))
     assert run.metadata[T.RUN_METADATA] == {'seed': '1'}
+
+
+def test_recover_onto_a_full_disk_is_one_line_and_leaves_nothing(tmp_path, disk):
+    source = tmp_path / 'run'
+    with RunWriter(source, chunk_size=8192) as writer:
+        _write_ticks(writer, 2000)
+    before = (source / 'run_0.mcap').read_bytes()
+    disk.room = 20_000                                  # the copy does not fit
+    out = tmp_path / 'recovered'
+    with pytest.raises(RunWriteError) as info:
+        recover(source, out)
+    err = info.value
+    assert _alone(err) and err.errno == errno.ENOSPC and err.recover_command is None
+    assert str(err) == (f'cannot write the recovered run {out}: No space left on device '
+                        f'(ENOSPC); nothing was kept, {source / "run_0.mcap"} is as it was: '
+                        'make room, then run recover again')
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['run']     # no staging dir left
+    assert (source / 'run_0.mcap').read_bytes() == before
+    disk.room = 10 ** 9                                 # room made: the same call works
+    assert recover(source, out).complete
 
 
 def test_writer_after_a_failure_raises_the_same_error_and_close_stays_quiet(tmp_path, disk):

@@ -1,5 +1,5 @@
 """
-Run files carry what a 3D viewer needs: /robot_description, /tf_static and /tf.
+Run files carry what a 3D viewer needs (/robot_description, /tf_static, /tf) and /x_error.
 
 Read with an independent reader (rosbags) and checked against Pinocchio's forward kinematics
 of the recorded URDF: the transforms chained from the root link to the tool give the tool
@@ -16,7 +16,7 @@ from rosbags.highlevel import AnyReader
 
 from robot_vib_ctrl import topics as T
 from robot_vib_ctrl.offline import run_scenario
-from robot_vib_ctrl.recording import read_run, recover
+from robot_vib_ctrl.recording import read_run, recover, TrackingError
 
 DURATION = 0.3
 
@@ -120,6 +120,52 @@ def test_transforms_agree_with_the_urdf_kinematics(run):
     children = {tr.child_frame_id for tr in static} | {tr.child_frame_id
                                                         for tr in msgs['/tf'][0][1].transforms}
     assert T.BASE_FRAME in children | {model.frames[1].name}
+
+
+def test_the_error_is_x_minus_x_des_at_the_tf_rate(run):
+    msgs, types = read_bag(run)
+    assert types[T.X_ERROR] == 'geometry_msgs/msg/Vector3Stamped'
+    x = {_ns(m.header.stamp): m.point for _, m in msgs[T.EE_POSITION]}
+    x_des = {_ns(m.header.stamp): m.point for _, m in msgs[T.X_DES]}
+    stamps = []
+    for t, msg in msgs[T.X_ERROR]:
+        ns = _ns(msg.header.stamp)
+        assert t == ns and msg.header.frame_id == T.BASE_FRAME
+        v, p, d = msg.vector, x[ns], x_des[ns]
+        assert (v.x, v.y, v.z) == (p.x - d.x, p.y - d.y, p.z - d.z)
+        stamps.append(ns)
+    assert stamps == [k * 10_000_000 for k in range(round(DURATION * 100) + 1)]
+
+
+def test_the_error_pairs_x_with_the_newest_x_des_not_after_it_in_either_arrival_order():
+    def errors(events):
+        err, out = TrackingError(rate=0), []
+        for kind, ns, xyz in events:
+            out += getattr(err, kind)(ns, xyz)
+        out += err.finish()
+        return [(ns, _vector(data)) for ns, data in out]
+
+    x_first = [('x', 0, [1, 1, 1]), ('x_des', 0, [0, 0, 0]), ('x', 10, [2, 2, 2]),
+               ('x', 20, [3, 3, 3]), ('x_des', 20, [1, 0, 0]), ('x', 30, [4, 4, 4])]
+    x_des_first = [('x_des', 0, [0, 0, 0]), ('x', 0, [1, 1, 1]), ('x', 10, [2, 2, 2]),
+                   ('x_des', 20, [1, 0, 0]), ('x', 20, [3, 3, 3]), ('x', 30, [4, 4, 4])]
+    expected = [(0, (1, 1, 1)), (10, (2, 2, 2)), (20, (2, 3, 3)), (30, (3, 4, 4))]
+    assert errors(x_first) == errors(x_des_first) == expected
+    # an x older than every x_des has no error; the rate keeps the first x of each period
+    assert errors([('x', 0, [1, 1, 1]), ('x_des', 5, [0, 0, 0]), ('x', 5, [1, 2, 3])]) == \
+        [(5, (1, 2, 3))]
+    err, kept = TrackingError(rate=100), []
+    for k in range(25):
+        ns = k * 1_000_000
+        kept += [n for n, _ in err.x_des(ns, [0, 0, 0]) + err.x(ns, [0, 0, 0])]
+    assert kept == [0, 10_000_000, 20_000_000]
+
+
+def _vector(cdr):
+    from rosbags.typesys import get_typestore, Stores
+    store = get_typestore(Stores.ROS2_JAZZY)
+    v = store.deserialize_cdr(cdr, 'geometry_msgs/msg/Vector3Stamped').vector
+    return (v.x, v.y, v.z)
 
 
 def doc_name(urdf):

@@ -19,7 +19,7 @@ from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
 from .reader import find_mcap, RunFileError
-from .writer import check_run_dir, RunWriter
+from .writer import check_run_dir, os_error_reason, RunWriteError, RunWriter
 
 
 @dataclass
@@ -58,7 +58,8 @@ def recover(source, output, overwrite: bool = False) -> RecoverReport:
     Copy every readable message of ``source`` (run dir or .mcap) into a new run ``output``.
 
     Raises :class:`RunFileError` if ``source`` is not MCAP at all, ValueError if ``output``
-    holds a run and not ``overwrite``; in both cases nothing is written.
+    holds a run and not ``overwrite``, :class:`RunWriteError` if the copy cannot be written (a
+    full disk); in each case nothing is left behind and ``source`` is untouched.
     """
     mcap_path = find_mcap(source)
     output = Path(output)
@@ -92,6 +93,12 @@ def recover(source, output, overwrite: bool = False) -> RecoverReport:
                                      record.publish_time)
                         counts[topic] = counts.get(topic, 0) + 1
         _move_into_place(staging / output.name, output)
+    except RunWriteError as exc:               # the staging copy: its own salvage hint is moot
+        raise RunWriteError(
+            f'cannot write the recovered run {output}: {os_error_reason(exc)}; nothing was kept, '
+            f'{mcap_path} is as it was: make room, then run recover again',
+            errno=exc.errno, strerror=exc.strerror, filename=str(output), run_dir=output,
+            bytes_written=exc.bytes_written) from None
     finally:
         shutil.rmtree(staging, ignore_errors=True)
     return RecoverReport(Path(mcap_path), output, sum(counts.values()), counts, not reason,

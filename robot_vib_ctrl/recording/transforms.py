@@ -16,12 +16,17 @@ given, and returned for a live view):
 
 Every transform is stamped with the simulation time of its sample (viewers look transforms up
 by ``header.stamp``), and logged at that time.
+
+:class:`TrackingError` adds what the shipped layout's error plot reads: ``/x_error``
+(geometry_msgs/msg/Vector3Stamped in ``base_link``), x - x_des at x's stamps, at the same rate.
 """
+
+from collections import deque
 
 from .. import topics as T
 from ..core import LinkTransforms, viewer_urdf
 from ..stamps import NS_PER_S
-from .encoders import STRING, TF_MESSAGE, TFMessageEncoder
+from .encoders import STRING, TF_MESSAGE, TFMessageEncoder, Vector3StampedEncoder
 from .writer import string_cdr
 
 TF = '/tf'
@@ -148,3 +153,79 @@ class RunTransforms:
         x, y, z = (float(v) for v in xyz)
         return self._write(TF, TF_MESSAGE, stamp_ns,
                            self._x_des.encode(stamp_ns, [(x, y, z, *_IDENTITY[3:])]))
+
+
+class TrackingError:
+    """
+    ``/x_error``: x - x_des [m] at x's stamps, at most ``rate`` Hz of them (0: every sample).
+
+    An x sample pairs with the newest x_des stamped not after it (offline: the one of its tick),
+    and is decided once an x_des stamped at or after it is in, or at :meth:`finish`.  So the
+    errors do not depend on which of the two topics arrives first.  An x older than every x_des
+    gets no error.
+
+    Parameters
+    ----------
+    writer : RunWriter, optional
+        Where to write the messages (None: only returned).
+    rate : float
+        At most this many errors per second of x stamps [Hz]; 0: every x.
+    read : callable, optional
+        Turns what :meth:`x` and :meth:`x_des` are given into ``xyz`` (e.g. a CDR reader, so
+        that only the paired samples are decoded); default: they are given ``xyz``.
+    base_frame : str
+        Frame of x and x_des, and of the error.
+
+    """
+
+    msgtype = Vector3StampedEncoder.msgtype
+    #: x_des samples kept for x samples still to come
+    MAX_PENDING = 4096
+
+    def __init__(self, writer=None, rate=DEFAULT_TF_RATE, read=None, base_frame=T.BASE_FRAME):
+        self.writer = writer
+        self._read = read if read is not None else _xyz
+        self._due = Decimator(rate)
+        self._x_des = deque(maxlen=self.MAX_PENDING)     # (stamp, sample)
+        self._x = deque(maxlen=self.MAX_PENDING)         # (stamp, sample) not yet decided
+        self._encoder = Vector3StampedEncoder(base_frame)
+
+    def x_des(self, stamp_ns: int, sample) -> list:
+        """Take an x_des sample; return the ``(stamp, CDR)`` of the errors it decides."""
+        self._x_des.append((stamp_ns, sample))
+        return self._pair(last=False) if self._x else []
+
+    def x(self, stamp_ns: int, sample) -> list:
+        """Take an x sample; return the ``(stamp, CDR)`` of the errors decided (this one's too)."""
+        if not self._due.due(stamp_ns):
+            return []
+        self._x.append((stamp_ns, sample))
+        return self._pair(last=False)
+
+    def finish(self) -> list:
+        """Decide every x still waiting, with the newest x_des before it; return the errors."""
+        return self._pair(last=True)
+
+    def _pair(self, last: bool) -> list:
+        out, ref, pending = [], self._x_des, self._x
+        while pending and ref:
+            ns, x = pending[0]
+            if not last and ref[-1][0] < ns:
+                break                          # an x_des at or before ns may still come
+            pending.popleft()
+            while len(ref) > 1 and ref[1][0] <= ns:
+                ref.popleft()
+            if ref[0][0] > ns:
+                continue                       # x before every x_des: no error
+            x, xd = self._read(x), self._read(ref[0][1])
+            data = self._encoder.encode(ns, [a - b for a, b in zip(x, xd, strict=True)])
+            if self.writer is not None:
+                self.writer.write(T.X_ERROR, self.msgtype, ns, data)
+            out.append((ns, data))
+        if last:
+            pending.clear()
+        return out
+
+
+def _xyz(sample):
+    return [float(v) for v in sample]

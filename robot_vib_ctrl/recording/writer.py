@@ -17,6 +17,7 @@ recover`` command that salvages its complete chunks.
 from errno import EIO, errorcode
 from functools import lru_cache
 import io
+import os
 from pathlib import Path
 import shlex
 
@@ -117,11 +118,11 @@ def recover_command(run_dir):
     return f'robot_vib_ctrl recover {shlex.quote(str(run_dir))} --out {shlex.quote(str(out))}'
 
 
-def _reason(exc):
-    """``No space left on device (ENOSPC)``: the text and the symbol of an OSError."""
-    name = errorcode.get(exc.errno) if isinstance(exc.errno, int) else None
-    text = exc.strerror or str(exc) or type(exc).__name__
-    return f'{text} ({name})' if name else text
+def os_error_reason(exc: OSError) -> str:
+    """Return an OSError in a few words: ``No space left on device (ENOSPC)``."""
+    if isinstance(exc.errno, int) and exc.errno:
+        return f'{os.strerror(exc.errno)} ({errorcode.get(exc.errno, exc.errno)})'
+    return (str(exc).splitlines() or [type(exc).__name__])[0]
 
 
 def _open_file(path):
@@ -273,7 +274,7 @@ class RunWriter:
             raw = _open_file(self.mcap_path)
         except OSError as exc:
             raise RunWriteError(
-                f'cannot create the run file {self.mcap_path}: {_reason(exc)}',
+                f'cannot create the run file {self.mcap_path}: {os_error_reason(exc)}',
                 errno=exc.errno, strerror=exc.strerror, filename=str(self.mcap_path),
                 run_dir=self.path) from None
         # Unbuffered: every finished chunk reaches the OS when it is written.
@@ -325,8 +326,8 @@ class RunWriter:
             command = None
             progress = 'no message was complete yet: nothing to salvage'
         self.error = RunWriteError(
-            f'cannot write the run file {self.mcap_path}: {_reason(exc)} after {size} bytes; '
-            f'{progress}', errno=exc.errno, strerror=exc.strerror,
+            f'cannot write the run file {self.mcap_path}: {os_error_reason(exc)} after {size} '
+            f'bytes; {progress}', errno=exc.errno, strerror=exc.strerror,
             filename=str(self.mcap_path), run_dir=self.path, bytes_written=size,
             messages=messages, last_time_ns=last_ns, recover_command=command)
         self._mcap = _Failed(self.error)
@@ -554,8 +555,8 @@ class RunWriter:
         when = f' up to t={last_ns * 1e-9:.3f} s of simulation time' if messages else ''
         command = recover_command(self.path)
         self.error = RunWriteError(
-            f'cannot write {target}: {_reason(exc)}; the MCAP file is complete ({messages} '
-            f'messages{when}); make a whole run directory of it with: {command}',
+            f'cannot write {target}: {os_error_reason(exc)}; the MCAP file is complete '
+            f'({messages} messages{when}); make a whole run directory of it with: {command}',
             errno=exc.errno, strerror=exc.strerror, filename=str(target), run_dir=self.path,
             bytes_written=self._file.bytes, messages=messages, last_time_ns=last_ns,
             recover_command=command)

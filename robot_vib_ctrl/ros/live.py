@@ -2,8 +2,8 @@
 The recorder's live view: the run served to Foxglove / Lichtblick over foxglove-sdk's WebSocket.
 
 :class:`LiveView` forwards the CDR bytes the recorder writes (no re-encoding) on channels with
-the rosbag2 ``ros2msg`` schemas, plus ``/x_error`` (geometry_msgs/Vector3Stamped, x - x_des in
-``base_link``, the newest x_des not after the x sample: live only).  The loop's topics
+the rosbag2 ``ros2msg`` schemas, with the recorder's ``/x_error``
+(:class:`robot_vib_ctrl.recording.TrackingError`) among them.  The loop's topics
 (:data:`DECIMATED`) go out at ``rate`` Hz of simulation time at most; the rest (robot mode, tick
 statistics, transforms) as they come.  The server does not latch: ``/robot_description`` and
 ``/tf_static`` are sent again whenever a client subscribes to them.  It advertises the ``time``
@@ -12,7 +12,6 @@ capability and broadcasts the simulation time, so the viewer's clock is the run'
 Without a client nothing is sent, and a log costs about a microsecond (bench/bench_live.py).
 """
 
-from collections import deque
 import threading
 
 from .. import topics as T
@@ -22,15 +21,12 @@ from ..recording import (
     TF,
     TF_MESSAGE,
     TF_STATIC,
-    Vector3StampedEncoder,
+    TrackingError,
 )
-from .wire import XyzStampedReader
 
-#: topic of the tracking error x - x_des (live only)
-X_ERROR = '/x_error'
 #: the loop's topics, sent at the live rate at most
 DECIMATED = {T.JOINT_STATES, T.EE_POSITION, T.X_DES, T.XD_DES, T.COMMANDS, T.ADAPTIVE_STATE,
-             T.GT_EE_POSITION, T.GT_BASE_ACCELERATION, X_ERROR}
+             T.GT_EE_POSITION, T.GT_BASE_ACCELERATION, T.X_ERROR}
 #: sent again to each new subscriber (the server keeps nothing)
 LATCHED = (T.ROBOT_DESCRIPTION, TF_STATIC)
 class LiveError(RuntimeError):
@@ -86,14 +82,11 @@ class LiveView:
         self._rate = rate
         self._due = {}
         self._time_due = Decimator(rate)
-        self._x_des = deque(maxlen=4096)       # (stamp, xyz) not yet older than an x sample
-        self._error = Vector3StampedEncoder(T.BASE_FRAME)
-        self._read_point = XyzStampedReader()
         self._context = foxglove.Context()
         channels = dict(types)
         channels.update({TF: TF_MESSAGE, TF_STATIC: TF_MESSAGE,
                          T.ROBOT_DESCRIPTION: 'std_msgs/msg/String',
-                         X_ERROR: Vector3StampedEncoder.msgtype})
+                         T.X_ERROR: TrackingError.msgtype})
         self._channels = {
             topic: foxglove.Channel(
                 topic, message_encoding='cdr', context=self._context,
@@ -124,12 +117,10 @@ class LiveView:
         """
         Send one message recorded at ``ns`` [ns of simulation time] (the loop's at the rate).
 
-        x and x_des also feed ``/x_error``; a joint state moves the viewer's clock.
+        A joint state moves the viewer's clock.
         """
         if self.closed:
             return
-        if topic == T.X_DES:
-            self._x_des.append((ns, data))
         if topic in DECIMATED:
             due = self._due.get(topic)
             if due is None:
@@ -141,9 +132,7 @@ class LiveView:
         channel = self._channels.get(topic)
         if channel is not None:
             channel.log(data, log_time=ns)
-        if topic == T.EE_POSITION:
-            self._send_error(ns, data)
-        elif topic == T.JOINT_STATES and self._time_due.due(ns):
+        if topic == T.JOINT_STATES and self._time_due.due(ns):
             self.server.broadcast_time(ns)
 
     def latch(self, topic: str, ns: int, data: bytes) -> None:
@@ -157,16 +146,6 @@ class LiveView:
             data = self._latched.get(topic)
         if data is not None and not self.closed:
             self._channels[topic].log(data, log_time=self._now)
-
-    def _send_error(self, ns: int, x_data: bytes) -> None:
-        queue = self._x_des
-        while len(queue) > 1 and queue[1][0] <= ns:
-            queue.popleft()
-        if not queue or queue[0][0] > ns:
-            return
-        (_, x), (_, xd) = self._read_point(x_data), self._read_point(queue[0][1])
-        self._channels[X_ERROR].log(
-            self._error.encode(ns, [a - b for a, b in zip(x, xd, strict=True)]), log_time=ns)
 
     def close(self) -> None:
         """Stop the server; idempotent."""

@@ -33,6 +33,10 @@ with its sample's stamp).  Only the kept joint states are deserialised.  An x_de
 written once the joint state of its stamp is in, after that joint state's transforms, so two
 runs of one seed write identical files.
 
+With x and x_des recorded, it also writes ``/x_error`` (x - x_des at x's stamps, with the
+newest x_des not after x, at ``tf_rate``: :class:`robot_vib_ctrl.recording.TrackingError`),
+what the shipped layout's error plot reads.
+
 Live view (``live``): the same messages go to a foxglove-sdk WebSocket server on
 ``live_host:live_port`` (:class:`robot_vib_ctrl.ros.live.LiveView`); its URL is logged.
 """
@@ -51,7 +55,7 @@ from std_msgs.msg import Float64MultiArray, String
 
 from .. import topics as T
 from ..core import load_scenario, run_metadata
-from ..recording import RunTransforms, RunWriteError, RunWriter, TF
+from ..recording import RunTransforms, RunWriteError, RunWriter, TF, TrackingError
 from ..stamps import NS_PER_S, seconds_to_ns
 from . import conversions as cv
 from .runtime import LATCHED_QOS, NodeError, PackageNode, POLL_PERIOD, run, STATUS_SUB_QOS
@@ -152,6 +156,10 @@ class RecorderNode(PackageNode):
             self._writer = RunWriter(output, metadata=metadata)
         except (ValueError, RunWriteError) as exc:
             raise NodeError(str(exc)) from None
+        self._error = None                       # /x_error, from the raw x and x_des
+        if (self.transforms or self.live is not None) and {T.EE_POSITION, T.X_DES} <= set(topics):
+            self._error = TrackingError(self._writer if self.transforms else None, self.tf_rate,
+                                        read=lambda raw: self._read_point(raw)[1])
         self._end_ns = seconds_to_ns(self.stop_after) if self.stop_after > 0 else None
         self._msg_classes = {t: message_class(ty) for t, ty in self._types.items()}
         self._subs = {}
@@ -267,6 +275,10 @@ class RecorderNode(PackageNode):
             elif topic == T.X_DES and (self.transforms or self.live):
                 self._x_des_pending.append((ns, data))
                 self._x_des_transforms()
+                if self._error is not None:
+                    self._send_errors(self._error.x_des(ns, data))
+            elif topic == T.EE_POSITION and self._error is not None:
+                self._send_errors(self._error.x(ns, data))
         elif topic == T.TICK_STATS:
             try:
                 ns = tick_stats_time_ns(data)
@@ -339,6 +351,12 @@ class RecorderNode(PackageNode):
                 cdr = tf.x_des(ns, self._read_point(data)[1])
                 if self.live is not None:
                     self.live.send(TF, ns, cdr)
+
+    def _send_errors(self, errors) -> None:
+        """Serve the /x_error messages just written (or only derived, without transforms)."""
+        if self.live is not None:
+            for ns, cdr in errors:
+                self.live.send(T.X_ERROR, ns, cdr)
 
     def _check_gap(self, ns: int) -> None:
         """
@@ -445,6 +463,8 @@ class RecorderNode(PackageNode):
                 writer.write(topic, self._types[topic], stamps[-1] if stamps else 0, data)
             queue.clear()
         self._x_des_transforms(last=True)
+        if self._error is not None:
+            self._send_errors(self._error.finish())
         w0, w1 = self._wall
         sim = ((stamps[-1] - stamps[0]) * 1e-9) if len(stamps) > 1 else 0.0
         wall = (w1 - w0) if w0 is not None else 0.0

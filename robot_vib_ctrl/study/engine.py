@@ -29,7 +29,6 @@ rows kept, and to run the same command again, which goes on from them.
 from concurrent.futures import as_completed, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 import datetime as _dt
-import errno
 import importlib.metadata
 import json
 import multiprocessing
@@ -56,6 +55,7 @@ from ..core import (
     section,
     simulate_rows,
 )
+from ..recording import os_error_reason
 from .spec import StudySpec
 
 #: the only address a local Ray instance uses
@@ -335,7 +335,7 @@ def _write_parquet(rows: list[dict[str, Any]], path: Path) -> None:
         os.replace(tmp, path)
     except OSError as exc:
         tmp.unlink(missing_ok=True)
-        raise StudyStopped(f'cannot write {path}: {_reason(exc)}') from exc
+        raise StudyStopped(f'cannot write {path}: {os_error_reason(exc)}') from exc
 
 
 def _write_atomic(path: Path, text: str) -> None:
@@ -345,14 +345,7 @@ def _write_atomic(path: Path, text: str) -> None:
         os.replace(tmp, path)
     except OSError as exc:
         tmp.unlink(missing_ok=True)
-        raise StudyStopped(f'cannot write {path}: {_reason(exc)}') from exc
-
-
-def _reason(exc: OSError) -> str:
-    """Return an OSError in a few words: ``File too large (EFBIG)``."""
-    if exc.errno:
-        return f'{os.strerror(exc.errno)} ({errno.errorcode.get(exc.errno, exc.errno)})'
-    return (str(exc).splitlines() or [type(exc).__name__])[0]
+        raise StudyStopped(f'cannot write {path}: {os_error_reason(exc)}') from exc
 
 
 def study_record(spec: StudySpec) -> dict[str, Any]:

@@ -14,10 +14,12 @@ import struct
 import threading
 import time
 
+import numpy as np
 import pytest
 from rosbags.typesys import get_typestore, Stores
 
 from robot_vib_ctrl import topics as T
+from robot_vib_ctrl.recording import read_run
 from robot_vib_ctrl.ros.live import LiveError, LiveView
 
 websockets = pytest.importorskip('websockets.sync.client')
@@ -27,7 +29,7 @@ DURATION = 10.0
 LISTEN = 3.0
 LIVE_RATE = 100.0
 EXPECTED = {T.JOINT_STATES, T.EE_POSITION, T.X_DES, T.COMMANDS, T.ROBOT_MODE, '/tf',
-            '/tf_static', T.ROBOT_DESCRIPTION, '/x_error'}
+            '/tf_static', T.ROBOT_DESCRIPTION, T.X_ERROR}
 
 
 def _connect(url, protocol='foxglove.sdk.v1'):
@@ -97,7 +99,7 @@ def test_the_viewer_sees_the_channels_the_urdf_and_joint_states_at_the_live_rate
         for c in channels.values():
             assert c['encoding'] == 'cdr' and c['schemaEncoding'] == 'ros2msg', c
         assert channels['/tf']['schemaName'] == 'tf2_msgs/msg/TFMessage'
-        subscribe = [T.JOINT_STATES, T.ROBOT_DESCRIPTION, '/tf', '/tf_static']
+        subscribe = [T.JOINT_STATES, T.ROBOT_DESCRIPTION, '/tf', '/tf_static', T.X_ERROR]
         ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [
             {'id': k, 'channelId': channels[t]['id']} for k, t in enumerate(subscribe)]}))
         _, frames = _listen(ws, LISTEN)
@@ -125,10 +127,21 @@ def test_the_viewer_sees_the_channels_the_urdf_and_joint_states_at_the_live_rate
     assert len(js) <= span * LIVE_RATE + 2                  # never above the live rate
     assert len(js) >= 0.5 * span * LIVE_RATE, (len(js), span)
     assert clock, 'no time broadcast'
+    # the tracking error, as the run file has it (x - x_des at the /tf rate)
+    assert got[T.X_ERROR], 'no /x_error'
+    err = store.deserialize_cdr(got[T.X_ERROR][-1][1], 'geometry_msgs/msg/Vector3Stamped')
+    assert err.header.frame_id == T.BASE_FRAME
     thread.join(150)
     res = result['res']
     assert res.returncodes['recorder'] == 0, res.log('recorder')[-2000:]
     assert 'Traceback' not in res.log('recorder')
+    run = read_run(res.run_dir)
+    x, x_des, e = (run.get(t) for t in (T.EE_POSITION, T.X_DES, T.X_ERROR))
+    assert len(e.t_ns) >= 0.9 * DURATION * 100 and e.frame_id == T.BASE_FRAME
+    k = np.searchsorted(x.t_ns, e.t_ns)                    # x at each error's stamp
+    j = np.searchsorted(x_des.t_ns, e.t_ns, side='right') - 1   # the newest x_des not after
+    assert (x.t_ns[k] == e.t_ns).all() and (j >= 0).all()
+    np.testing.assert_array_equal(e.fields['data'], x.fields['data'][k] - x_des.fields['data'][j])
 
 
 def test_a_busy_port_is_one_clear_line():

@@ -95,9 +95,9 @@ def test_lockstep_equals_offline_sampled_run(runs, offline):
     assert np.max(np.abs(state['data'] - offline.c)) <= 1e-9
 
 
-#: messages per topic besides the ticks: once, and /tf at 100 Hz (the arm, then x_des)
+#: messages per topic besides the ticks: once, /tf at 100 Hz (the arm, then x_des), /x_error
 ONCE = {T.ROBOT_MODE: 1, T.ROBOT_DESCRIPTION: 1, '/tf_static': 1,
-        '/tf': 2 * (round(DURATION * 100) + 1)}
+        '/tf': 2 * (round(DURATION * 100) + 1), T.X_ERROR: round(DURATION * 100) + 1}
 
 
 def test_same_seed_gives_identical_payloads(runs):
