@@ -1,14 +1,16 @@
 """
 What the live view costs the loop: lockstep real-time factor without and with ``--live``.
 
-Three configurations of the 'ros' scenario over ROS (four processes, lockstep, recorded),
+Four configurations of the 'ros' scenario over ROS (four processes, lockstep, recorded),
 alternated ``--repeat`` times: no live view; the live view with no viewer connected; the live
-view with one WebSocket client (subprotocol foxglove.sdk.v1) subscribed to every channel.
+view with one WebSocket client (subprotocol foxglove.sdk.v1) subscribed to every channel; the
+same client through the bridge for older viewers (foxglove.websocket.v1, ``live_compat_port``).
 Prints each run's real-time factor (the sim's report), the median per configuration, its
 ratio to the first, and what the client received.  On a shared machine the spread of single
 runs is larger than the effect, so first, without ROS, it measures what serving adds to the
 recorder per simulated second: :meth:`LiveView.send` of one tick's messages (1 kHz, the loop's
-topics decimated to 100 Hz), with no client and with one client subscribed to everything.
+topics decimated to 100 Hz), with no client, one client subscribed to everything, and that
+client through the bridge.
 Figures only, no thresholds.
 
 Run: ``python bench/bench_live.py [--duration 10] [--repeat 2] [--domain-id 77]
@@ -30,8 +32,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from robot_vib_ctrl.ros.launcher import launch  # noqa: E402, I100
 
+SDK, COMPAT = 'foxglove.sdk.v1', 'foxglove.websocket.v1'
 
-def viewer(url_box, stop, counts):
+
+def viewer(url_box, stop, counts, protocol=SDK):
     """Connect to the live view once it is announced; subscribe to everything; count."""
     from websockets.exceptions import ConnectionClosed
     from websockets.sync.client import connect
@@ -39,8 +43,7 @@ def viewer(url_box, stop, counts):
         time.sleep(0.01)
     if not url_box:
         return
-    with connect(url_box[0], subprotocols=['foxglove.sdk.v1'], proxy=None,
-                 max_size=None) as ws:
+    with connect(url_box[0], subprotocols=[protocol], proxy=None, max_size=None) as ws:
         subscribed = 0
         while not stop.is_set():
             try:
@@ -88,14 +91,15 @@ def micro(ticks=20_000):
                  T.XD_DES: 'geometry_msgs/msg/Vector3Stamped'}.get(
                      t, 'std_msgs/msg/Float64MultiArray') for t, _ in tick}
     data = [[(topic, make(k * 1_000_000)) for topic, make in tick] for k in range(ticks)]
-    for clients in (0, 1):
-        view = LiveView(types, '127.0.0.1', 0, 100.0)
+    for clients in ('no viewer', '1 viewer', '1 viewer, bridged'):
+        bridged = clients.endswith('bridged')
+        view = LiveView(types, '127.0.0.1', 0, 100.0, compat_port=0 if bridged else None)
         url_box, stop, counts = [], threading.Event(), {}
         thread = None
-        if clients:
-            url_box.append(view.url)
-            thread = threading.Thread(target=viewer, args=(url_box, stop, counts),
-                                      daemon=True)
+        if clients != 'no viewer':
+            url_box.append(view.compat.url if bridged else view.url)
+            thread = threading.Thread(target=viewer, daemon=True, args=(
+                url_box, stop, counts, COMPAT if bridged else SDK))
             thread.start()
             time.sleep(1.0)                    # connected and subscribed
         cpu = time.process_time()
@@ -110,7 +114,7 @@ def micro(ticks=20_000):
         if thread is not None:
             thread.join(10)
         view.close()
-        print(f'LiveView.send, {clients} viewer(s): {wall / ticks * 1e6:5.2f} us of the '
+        print(f'LiveView.send, {clients:17s}: {wall / ticks * 1e6:5.2f} us of the '
               f'caller per 1 kHz tick ({len(tick)} messages), {cpu / ticks * 1e6:5.2f} us of '
               f'CPU with the server threads (and the client, if any: {counts.get("frames", 0)}'
               ' messages received)', flush=True)
@@ -118,15 +122,17 @@ def micro(ticks=20_000):
 
 def one_run(kind, duration, domain, logdir):
     """Return (real-time factor, client counts) of one launch."""
-    node_params = None if kind == 'off' else {'recorder': {'live': True, 'live_port': 0}}
+    node_params = None if kind == 'off' else {'recorder': {
+        'live': True, 'live_port': 0, **({'live_compat_port': 0} if kind == 'bridge' else {})}}
     url_box, stop, counts = [], threading.Event(), {}
     thread = None
-    if kind == 'client':
-        thread = threading.Thread(target=viewer, args=(url_box, stop, counts), daemon=True)
+    if kind in ('client', 'bridge'):
+        thread = threading.Thread(target=viewer, daemon=True, args=(
+            url_box, stop, counts, COMPAT if kind == 'bridge' else SDK))
         thread.start()
 
     def on_live(line):
-        url_box.append(re.search(r'ws://[0-9.]+:\d+', line).group(0))
+        url_box.append(re.findall(r'ws://[0-9.]+:\d+', line)[-1])   # the bridge's, if any
     res = launch('ros', [], duration, domain, logdir, node_params=node_params,
                  on_live=on_live if node_params else None)
     stop.set()
@@ -147,9 +153,10 @@ def main():
     micro()
     if args.micro_only:
         return
-    kinds = ('off', 'live', 'client')
+    kinds = ('off', 'live', 'client', 'bridge')
     labels = {'off': 'no live view', 'live': '--live, no viewer',
-              'client': '--live, 1 viewer on every channel'}
+              'client': '--live, 1 viewer on every channel',
+              'bridge': '--live, that viewer through the bridge'}
     rtf = {k: [] for k in kinds}
     with tempfile.TemporaryDirectory() as tmp:
         for r in range(args.repeat):
@@ -158,14 +165,15 @@ def main():
                                          Path(tmp) / f'{kind}{r}')
                 rtf[kind].append(factor)
                 extra = (f', the viewer got {counts.get("frames", 0)} messages, '
-                         f'{counts.get("bytes", 0) / 1e6:.1f} MB' if kind == 'client' else '')
-                print(f'run {r} {labels[kind]:34s} real-time factor {factor:.3f}{extra}',
+                         f'{counts.get("bytes", 0) / 1e6:.1f} MB'
+                         if kind in ('client', 'bridge') else '')
+                print(f'run {r} {labels[kind]:39s} real-time factor {factor:.3f}{extra}',
                       flush=True)
     base = statistics.median(rtf['off'])
     print(f"lockstep 'ros', {args.duration:g} s simulated, median of {args.repeat}:")
     for kind in kinds:
         m = statistics.median(rtf[kind])
-        print(f'  {labels[kind]:34s} {m:.3f}  ({m / base:.3f} of no live view)')
+        print(f'  {labels[kind]:39s} {m:.3f}  ({m / base:.3f} of no live view)')
 
 
 if __name__ == '__main__':

@@ -281,6 +281,9 @@ def add_ros_parser(sub) -> None:
                         '127.0.0.1; layout: docs/foxglove_layout.json)')
     r.add_argument('--live-port', type=int, default=None, metavar='P',
                    help='port of the live view, 0 = any free one [8765]')
+    r.add_argument('--live-compat-port', type=int, default=None, metavar='P',
+                   help='also serve viewers of the older subprotocol foxglove.websocket.v1 '
+                        '(Foxglove Studio 1.48, Lichtblick <= 1.21) on this port, 0 = any free')
     r.set_defaults(func=cmd_ros)
 
 
@@ -313,17 +316,19 @@ def cmd_ros(args) -> int:
     if priority is None:
         priority = REALTIME_PRIORITY if args.mode == 'realtime' else 0
     node_params = None
-    if args.live or args.live_port is not None:
+    ports = {'live_port': args.live_port, 'live_compat_port': args.live_compat_port}
+    if args.live or any(p is not None for p in ports.values()):
         if args.no_record:
             print('robot_vib_ctrl ros: error: --live is served by the recorder: drop '
                   '--no-record', file=sys.stderr)
             return 2
-        if args.live_port is not None and not 0 <= args.live_port <= 65535:
-            print(f'robot_vib_ctrl ros: error: --live-port {args.live_port}: a port is in '
-                  '0..65535 (0: any free one)', file=sys.stderr)
-            return 2
-        node_params = {'recorder': {'live': True, **(
-            {'live_port': args.live_port} if args.live_port is not None else {})}}
+        for name, port in ports.items():
+            if port is not None and not 0 <= port <= 65535:
+                print(f"robot_vib_ctrl ros: error: --{name.replace('_', '-')} {port}: a port "
+                      'is in 0..65535 (0: any free one)', file=sys.stderr)
+                return 2
+        node_params = {'recorder': {'live': True, **{
+            k: v for k, v in ports.items() if v is not None}}}
     bar, update = (progress_bar(f'{args.config} over ROS ({args.mode})') if not args.quiet
                    else (None, None))
     try:

@@ -26,3 +26,14 @@ def test_help_prints_and_exits_0(argv, capsys):
 
 def test_every_subcommand_is_covered():
     assert {'run', 'ros', 'study', 'tune', 'report', 'urdf', 'params'} <= set(_subcommands())
+
+
+@pytest.mark.parametrize('argv, says', [
+    (['--live-compat-port', '70000'], '--live-compat-port 70000: a port is in 0..65535'),
+    (['--live-port', '-2'], '--live-port -2: a port is in 0..65535'),
+    (['--live-compat-port', '0', '--no-record'], '--live is served by the recorder'),
+])
+def test_ros_live_options_are_checked_before_anything_starts(argv, says, capsys):
+    assert main(['ros', 'ros', '--duration', '1', *argv]) == 2
+    err = capsys.readouterr().err
+    assert says in err and err.count('\n') == 1, err

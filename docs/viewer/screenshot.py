@@ -1,19 +1,24 @@
 """
-Open a run file in a real Foxglove viewer with the shipped layout, and take a screenshot.
+Open a run in a real Foxglove viewer with the shipped layout, and take a screenshot.
 
 The viewer is Foxglove Studio 1.48.0, the last open-source (MPL-2.0) build of the Foxglove app,
 from npm (@foxglove/studio-base's browser bundle), hosted by ``index.html`` and ``host.js`` in
-this folder with ``docs/foxglove_layout.json`` as the user's one layout.  It plays the run file
-over HTTP (its "remote file" source, range requests) from a server on 127.0.0.1, in headless
-Chromium driven by Playwright.  So the screenshot shows what the layout and the run file give in
-a viewer, not a drawing of them.  Studio 1.48 speaks the older ``foxglove.websocket.v1``
-subprotocol, which foxglove-sdk 0.30.3's live server refuses, so this shows a recording, not the
-live view (docs/interfaces.md, "Viewers").
+this folder with ``docs/foxglove_layout.json`` as the user's one layout, in headless Chromium
+driven by Playwright.  So the screenshot shows what the layout and the run give in a viewer,
+not a drawing of them.  Two sources:
+
+- a run file (default): played over HTTP (the viewer's "remote file" source, range requests)
+  from a server on 127.0.0.1;
+- ``--live``: ``robot_vib_ctrl ros ros --live`` on its own ROS domain (loopback discovery),
+  watched while it runs.  Studio 1.48 offers only the older subprotocol
+  ``foxglove.websocket.v1``, so it connects through the recorder's bridge
+  (``--live-compat-port``), as Lichtblick <= 1.21 does.
 
 Needs Node.js with npm (the viewer is installed once into ``--cache``), Chromium
 (``apt install chromium``) and ``pip install playwright`` (not a requirement of the package)::
 
     python docs/viewer/screenshot.py                     # records 'ros' for 10 s, then shoots
+    python docs/viewer/screenshot.py --live              # the live view of 'ros', at t ~ 15 s
     python docs/viewer/screenshot.py --run runs/my-run --at 0.6 --out shot.png
 
 Exit status 0 with the screenshot written; 1 with one line saying what is missing or what the
@@ -24,6 +29,7 @@ import argparse
 from functools import partial
 import http.server
 import json
+import os
 from pathlib import Path
 import re
 import shutil
@@ -31,11 +37,15 @@ import subprocess
 import sys
 import tempfile
 import threading
+import time
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent.parent
 LAYOUT = ROOT / 'docs' / 'foxglove_layout.json'
 DEFAULT_OUT = ROOT / 'docs' / 'figures' / 'foxglove_layout.png'
+DEFAULT_LIVE_OUT = ROOT / 'docs' / 'figures' / 'foxglove_live.png'
+#: ROS domain of the --live run (loopback discovery only)
+LIVE_DOMAIN = 187
 PACKAGES = ['react@17.0.2', 'react-dom@17.0.2', '@foxglove/studio-base@1.48.0']
 BUNDLE = Path('node_modules') / '@foxglove' / 'studio-base' / 'assets' / 'index.js'
 TYPES = {'.html': 'text/html', '.js': 'text/javascript', '.json': 'application/json',
@@ -74,6 +84,43 @@ def record(duration: float, workdir: Path) -> Path:
     if done.returncode != 0:
         raise Failure(f'the run failed: {done.stderr.strip().splitlines()[-1:]}')
     return out
+
+
+def start_live(seconds: float, workdir: Path):
+    """
+    Start ``robot_vib_ctrl ros ros --live`` for ``seconds`` of simulation time.
+
+    Returns the process and the bridge's URL, once the recorder has logged it.
+    """
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+               ROS_DOMAIN_ID=str(LIVE_DOMAIN))
+    cmd = [sys.executable, '-m', 'robot_vib_ctrl', 'ros', 'ros', '--quiet', '--live',
+           '--live-port', '0', '--live-compat-port', '0', '--duration', f'{seconds:g}',
+           '--domain-id', str(LIVE_DOMAIN), '--logdir', str(workdir / 'ros')]
+    print('live run:', ' '.join(cmd[2:]), flush=True)
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True,
+                            env=env, cwd=workdir, start_new_session=True)
+    deadline = time.monotonic() + 120
+    for line in proc.stderr:
+        urls = re.findall(r'ws://127\.0\.0\.1:\d+', line)
+        if line.startswith('live view:') and len(urls) == 2:
+            threading.Thread(target=proc.stderr.read, daemon=True).start()   # keep it drained
+            return proc, urls[1]
+        if time.monotonic() > deadline:
+            break
+    stop(proc)
+    raise Failure(f'the live run did not announce its live view (logs: {workdir / "ros"})')
+
+
+def stop(proc) -> None:
+    """End a process this script started (SIGINT, then SIGKILL)."""
+    if proc.poll() is None:
+        proc.send_signal(2)
+        try:
+            proc.wait(30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
 
 
 class Files(http.server.BaseHTTPRequestHandler):
@@ -140,8 +187,13 @@ def serve(routes) -> http.server.ThreadingHTTPServer:
     return server
 
 
-def shoot(url: str, out: Path, at: float, chromium: str, size=(1600, 900), timeout=120.0):
-    """Open ``url``, let the viewer load the run, seek to fraction ``at`` of it, screenshot."""
+def shoot(url: str, out: Path, at, chromium: str, size=(1600, 900), timeout=120.0):
+    """
+    Open ``url``, let the viewer load the run, screenshot.
+
+    A run file is sought to fraction ``at`` of it first; ``at`` None (live): the picture is
+    taken ``timeout / 4`` s after the viewer connected.
+    """
     try:
         from playwright.sync_api import sync_playwright
     except ImportError:
@@ -152,28 +204,33 @@ def shoot(url: str, out: Path, at: float, chromium: str, size=(1600, 900), timeo
             '--enable-unsafe-swiftshader', '--use-angle=swiftshader', '--ignore-gpu-blocklist'])
         page = browser.new_page(viewport={'width': size[0], 'height': size[1]})
         page.on('pageerror', lambda exc: errors.append(str(exc)))
-        page.goto(url)
-        # the timeline's scrubber appears once the run's time range is known
-        scrubber = page.locator('[class*="Slider-root"]').first
+        page.goto(url, timeout=timeout * 1000)
+        # a run file: the timeline's scrubber appears once its time range is known; live: the
+        # data source panel names the connection
+        ready = page.locator('[class*="Slider-root"]' if at is not None else
+                             'text=/^ws:\\/\\/127/').first
         try:
-            scrubber.wait_for(state='visible', timeout=timeout * 1000)
+            ready.wait_for(state='visible', timeout=timeout * 1000)
         except Exception:
             page.screenshot(path=str(out.with_suffix('.failed.png')))
             raise Failure(f'the viewer did not load the run within {timeout:g} s '
                           f'(page errors: {errors[:3]}; {out.with_suffix(".failed.png")})'
                           ) from None
         page.get_by_title('Data source').first.click()    # fold the sidebar: room for panels
-        page.wait_for_timeout(10000)                # the run's messages load (the progress bar)
-        box = scrubber.bounding_box()
-        page.mouse.click(box['x'] + at * box['width'], box['y'] + box['height'] / 2)
-        page.wait_for_timeout(8000)                 # the 3D panel and the plots settle
+        if at is None:
+            page.wait_for_timeout(timeout / 4 * 1000)       # the live plots fill
+        else:
+            page.wait_for_timeout(10000)            # the run's messages load (the progress bar)
+            box = ready.bounding_box()
+            page.mouse.click(box['x'] + at * box['width'], box['y'] + box['height'] / 2)
+            page.wait_for_timeout(8000)             # the 3D panel and the plots settle
         hint = page.get_by_label('Dismiss')         # the 3D panel's first-time hint
         if hint.count():
             hint.first.click()
         page.mouse.move(1, 1)                       # no hover tooltip in the picture
         page.wait_for_timeout(1000)
         out.parent.mkdir(parents=True, exist_ok=True)
-        page.screenshot(path=str(out))
+        page.screenshot(path=str(out), timeout=timeout * 1000)
         missing = [t for t in panel_titles() if not page.get_by_text(t, exact=True).count()]
         browser.close()
     if missing:
@@ -193,7 +250,11 @@ def main(argv=None) -> int:
     ap.add_argument('--duration', type=float, default=10.0, help='seconds to record [10]')
     ap.add_argument('--at', type=float, default=0.7,
                     help='where on the timeline to show, a fraction of the run [0.7]')
-    ap.add_argument('--out', type=Path, default=DEFAULT_OUT, help=f'PNG [{DEFAULT_OUT}]')
+    ap.add_argument('--live', action='store_true',
+                    help="watch a live run of 'ros' instead of playing a run file")
+    ap.add_argument('--out', type=Path, default=None,
+                    help=f'PNG [{DEFAULT_OUT.name}, --live: {DEFAULT_LIVE_OUT.name}, in '
+                         'docs/figures]')
     ap.add_argument('--cache', type=Path,
                     default=Path.home() / '.cache' / 'robot_vib_ctrl' / 'foxglove-studio-1.48',
                     help='where the viewer is installed')
@@ -203,6 +264,9 @@ def main(argv=None) -> int:
         if not Path(args.chromium).is_file():
             raise Failure(f'no Chromium at {args.chromium} (apt install chromium, or --chromium)')
         cache = install_viewer(args.cache)
+        out = args.out or (DEFAULT_LIVE_OUT if args.live else DEFAULT_OUT)
+        if args.live:
+            return watch_live(cache, out, args.chromium)
         with tempfile.TemporaryDirectory() as tmp:
             run = args.run if args.run is not None else record(args.duration, Path(tmp))
             mcaps = [run] if run.suffix == '.mcap' else sorted(run.glob('*.mcap'))
@@ -215,13 +279,31 @@ def main(argv=None) -> int:
             url = f'{base}/?layoutId=robot_vib_ctrl&ds=remote-file&ds.url={base}/run.mcap'
             print(f'viewer: {url}', flush=True)
             try:
-                errors = shoot(url, args.out, args.at, args.chromium)
+                errors = shoot(url, out, args.at, args.chromium)
             finally:
                 server.shutdown()
     except Failure as exc:
         print(f'screenshot: {exc}', file=sys.stderr)
         return 1
-    print(f'wrote {args.out}' + (f' (page errors: {errors[:3]})' if errors else ''))
+    print(f'wrote {out}' + (f' (page errors: {errors[:3]})' if errors else ''))
+    return 0
+
+
+def watch_live(cache: Path, out: Path, chromium: str, seconds: float = 120.0) -> int:
+    """Screenshot the live view of a run of 'ros' through the bridge; end the run."""
+    with tempfile.TemporaryDirectory() as tmp:
+        proc, bridge = start_live(seconds, Path(tmp))
+        server = serve({'/': HERE / 'index.html', '/host.js': HERE / 'host.js',
+                        '/layout.json': LAYOUT, '/node_modules/': cache / 'node_modules'})
+        base = f'http://127.0.0.1:{server.server_address[1]}'
+        url = f'{base}/?layoutId=robot_vib_ctrl&ds=foxglove-websocket&ds.url={bridge}'
+        print(f'viewer: {url}', flush=True)
+        try:
+            errors = shoot(url, out, None, chromium)
+        finally:
+            server.shutdown()
+            stop(proc)
+    print(f'wrote {out}' + (f' (page errors: {errors[:3]})' if errors else ''))
     return 0
 
 

@@ -38,7 +38,8 @@ newest x_des not after x, at ``tf_rate``: :class:`robot_vib_ctrl.recording.Track
 what the shipped layout's error plot reads.
 
 Live view (``live``): the same messages go to a foxglove-sdk WebSocket server on
-``live_host:live_port`` (:class:`robot_vib_ctrl.ros.live.LiveView`); its URL is logged.
+``live_host:live_port`` (:class:`robot_vib_ctrl.ros.live.LiveView`), and with
+``live_compat_port`` >= 0 to viewers of the older subprotocol on that port; the URLs are logged.
 """
 
 from collections import deque
@@ -185,6 +186,7 @@ class RecorderNode(PackageNode):
         live = self.declare_own('live')
         host, port = self.declare_own('live_host'), self.declare_own('live_port')
         live_rate = self.declare_own('live_rate')
+        compat_port = self.declare_own('live_compat_port')
         self._description = None                 # the robot's URDF, once received
         self._others_ready = None                # when every topic had a publisher (monotonic)
         self._tf = None                          # RunTransforms, from the first joint state
@@ -196,12 +198,11 @@ class RecorderNode(PackageNode):
         if live:
             from .live import LiveError, LiveView
             try:
-                self.live = LiveView(self._types, host, port, live_rate)
+                self.live = LiveView(self._types, host, port, live_rate,
+                                     compat_port=compat_port if compat_port >= 0 else None)
             except LiveError as exc:
                 raise NodeError(str(exc)) from None
-            self.get_logger().info(
-                f'live view: {self.live.url} (Foxglove: open connection > Foxglove WebSocket; '
-                f'{self.live.app_url()})')
+            self.get_logger().info(self.live.describe())
         if self.transforms or live:
             self._description_sub = self.create_subscription(
                 String, T.ROBOT_DESCRIPTION, self._on_description, LATCHED_QOS)
@@ -321,7 +322,7 @@ class RecorderNode(PackageNode):
             self._read_js = JointStateReader(names)
             for topic, _, cdr in tf.start(ns):
                 if self.live is not None:
-                    self.live.latch(topic, ns, cdr)
+                    self.live.send(topic, ns, cdr)
         if tf.joint_state_due(ns):
             try:
                 _, q, _ = self._read_js(data)

@@ -465,6 +465,10 @@ RECORDER_NODE = {
                        'machine only)'),
     'live_port': Param('int', 8765, 'TCP port of the live server (0: any free port; the log '
                        'says which)', low=0, high=65535),
+    'live_compat_port': Param('int', -1, 'also serve viewers that offer only the older '
+                              'subprotocol foxglove.websocket.v1 (Foxglove Studio 1.48, '
+                              'Lichtblick <= 1.21) on this port, relayed to the live server '
+                              '(-1: not; 0: any free port)', low=-1, high=65535),
     'live_rate': _f(100.0, 'live: at most this many messages per simulated second on each '
                     'loop topic (0: every message)', 'Hz', low=0.0, high=1e6),
 }
