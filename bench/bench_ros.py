@@ -149,13 +149,29 @@ def fmt_ms(d: dict | None, key: str) -> str:
     return f'{v * 1e3:.3f}' if v is not None else 'n/a'
 
 
+def steal_ms() -> float:
+    """
+    Return the machine's steal time so far [ms]: when the hypervisor ran something else.
+
+    The ``steal`` column of /proc/stat's ``cpu`` line, summed over the CPUs, in USER_HZ ticks
+    (100 per second); NaN where there is none (not Linux, or no hypervisor reports it).
+    """
+    try:
+        fields = Path('/proc/stat').read_text().split('\n', 1)[0].split()
+        return int(fields[8]) * 1000.0 / os.sysconf('SC_CLK_TCK')
+    except (OSError, IndexError, ValueError):
+        return float('nan')
+
+
 def runs(mode, a, refs):
     """Yield ``(rate, reference, stats, CPU text)`` of each successful run; a row per failure."""
     for rate in a.rates:
         for ref in refs:
+            steal = steal_ms()
             s = run_loop(mode, rate, ref, a.duration, a.domain_id, a.priority,
                          record=a.record, executor=a.executor, profile=a.profile,
                          controller=a.controller, py_spy=a.py_spy)
+            s['steal_ms'] = steal_ms() - steal
             if 'error' in s:
                 print(f'| {rate:g} | {ref} | failed: {s["error"]!r} |')
                 continue
@@ -199,18 +215,20 @@ def main() -> int:
         return 0
     print('\n## realtime: sim free-running on the wall clock\n')
     print('Targets at 1 kHz (issue 17): fresh >= 0.99, p99 age <= 2 periods, no tick more than '
-          'one period late (late: interval > 1.5 periods), RTF 1.00 +- 0.01.\n')
+          'one period late (interval > 2 periods; "late": > 1.5 periods), RTF 1.00 +- 0.01. '
+          'Steal: time the hypervisor gave the CPUs to others during the run (/proc/stat).\n')
     print('| rate [Hz] | reference | fresh ratio | command age p50 / p99 [ms] | '
-          'tick interval error p50 / p99 / max [ms] | late ticks | RTF | faults | '
-          'CPU/tick [ms] |')
-    print('|---|---|---|---|---|---|---|---|---|')
+          'tick interval error p50 / p99 / max [ms] | late / a period late | RTF | faults | '
+          'CPU/tick [ms] | steal [ms] |')
+    print('|---|---|---|---|---|---|---|---|---|---|')
     for rate, ref, s, cpu in runs('realtime', a, refs):
         age, jit = s.get('command_age_s'), s.get('tick_interval_error_s')
         fresh = s.get('fresh_ratio')
         print(f'| {rate:g} | {ref} | {fresh if fresh is None else round(fresh, 4)} | '
               f'{fmt_ms(age, "p50")} / {fmt_ms(age, "p99")} | {fmt_ms(jit, "p50")} / '
-              f'{fmt_ms(jit, "p99")} / {fmt_ms(jit, "max")} | {s.get("late_ticks")} | '
-              f'{s["real_time_factor"]:.3f} | {len(s["faults"])} | {cpu} |')
+              f'{fmt_ms(jit, "p99")} / {fmt_ms(jit, "max")} | {s.get("late_ticks")} / '
+              f'{s.get("period_late_ticks")} | {s["real_time_factor"]:.3f} | '
+              f'{len(s["faults"])} | {cpu} | {s["steal_ms"]:.0f} |')
     return 0
 
 

@@ -185,7 +185,7 @@ def test_realtime_tick_stats_known_answers(tmp_path, batch):
     err = m['tick_interval_error_s']                # 4 late intervals of 2.5 T (i = 50 ... 200)
     assert err['p50'] == 0.0
     assert err['p99'] == err['max'] == pytest.approx(0.015, abs=1e-15)
-    assert m['late_ticks'] == 4
+    assert m['late_ticks'] == m['period_late_ticks'] == 4           # 2.5 T > 2 T > 1.5 T
 
 
 def test_report_tells_realtime_from_other_runs(tmp_path):

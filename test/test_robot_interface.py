@@ -263,6 +263,7 @@ def test_realtime_tick_statistics_batches_and_summary():
     assert summary == tick_stats_metrics(seg['t'], seg['fresh'], seg['command_age'],
                                          seg['tick_interval'])
     assert summary['late_ticks'] == 1 and summary['measured_ticks'] == 249
+    assert summary['period_late_ticks'] == 0                # 1.6 periods: late, not a period
     empty = TickStats().summary()
     assert empty['measured_ticks'] == 0 and empty['fresh_ratio'] is None
 

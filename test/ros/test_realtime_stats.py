@@ -92,6 +92,6 @@ def test_realtime_run_file_holds_the_tick_stats_of_the_sim(node_process, tmp_pat
     index = make_report([run_dir], tmp_path / 'report', progress=False)
     m = json.loads((tmp_path / 'report' / 'metrics.json').read_text())['run']
     for key in ('measured_ticks', 'fresh_ratio', 'command_age_s', 'tick_interval_error_s',
-                'late_ticks'):
+                'late_ticks', 'period_late_ticks'):
         assert m[key] == stats[key], key                      # exactly the sim's numbers
     assert f'| run | {ticks} | {stats["fresh_ratio"]:.4f} |' in index.read_text()

@@ -48,7 +48,8 @@ def tick_stats_metrics(t: FloatArray, fresh: FloatArray, command_age: FloatArray
     -------
     dict
         ``measured_ticks``, ``fresh_ratio``, ``command_age_s`` and ``tick_interval_error_s``
-        (|interval - T|) as {p50, p99, max}, ``late_ticks`` (interval > 1.5 T).
+        (|interval - T|) as {p50, p99, max}, ``late_ticks`` (interval > 1.5 T) and
+        ``period_late_ticks`` (interval > 2 T: the tick came more than a period late).
 
     """
     if not len(t) == len(fresh) == len(command_age) == len(tick_interval):
@@ -65,6 +66,7 @@ def tick_stats_metrics(t: FloatArray, fresh: FloatArray, command_age: FloatArray
         'command_age_s': percentiles(command_age),
         'tick_interval_error_s': percentiles(np.abs(dt - period)),
         'late_ticks': int(np.sum(dt > 1.5 * period)),
+        'period_late_ticks': int(np.sum(dt > 2.0 * period)),
     }
 
 
