@@ -251,6 +251,13 @@ class ControllerNode(PackageNode):
             self._latest[key] = value
             if key == 'js' and len(self._latest) == self._n_inputs:
                 self._step(ns, self._latest)
+            elif key == 'js':
+                topics = {'x': T.EE_POSITION, 'x_des': T.X_DES, 'xd_des': T.XD_DES}
+                missing = [t for k, t in topics.items()
+                           if k not in self._latest and (self._ref is None or k == 'x')]
+                self.get_logger().warn(f'joint states arrive, but nothing yet on {missing}: '
+                                       'no command until every input has come once',
+                                       throttle_duration_sec=WARN_PERIOD)
             return
         if ns <= self._last_ns:
             self.counters['late_inputs'] += 1

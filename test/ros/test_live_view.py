@@ -105,9 +105,11 @@ def test_an_older_viewer_is_served_through_the_bridge(live_run):
         assert EXPECTED <= set(channels), sorted(channels)
         ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [
             {'id': 7, 'channelId': channels[T.JOINT_STATES]['id']}]}))
-        _, frames = _listen(ws, 2.0)
-    data = [f for f in frames if f[0] == 1 and struct.unpack_from('<I', f, 1)[0] == 7]
-    assert len(data) >= 10, f'{len(data)} joint states through the bridge in 2 s'
+        data, deadline = [], time.monotonic() + 30     # the run may not be ticking yet
+        while len(data) < 10 and time.monotonic() < deadline:
+            _, frames = _listen(ws, 1.0)
+            data += [f for f in frames if f[0] == 1 and struct.unpack_from('<I', f, 1)[0] == 7]
+    assert len(data) >= 10, f'{len(data)} joint states through the bridge in 30 s'
     msg = get_typestore(Stores.ROS2_JAZZY).deserialize_cdr(bytes(data[-1][13:]),
                                                            'sensor_msgs/msg/JointState')
     assert list(msg.name) == [f'joint{i}' for i in range(1, 6)]

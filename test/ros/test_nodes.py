@@ -176,6 +176,34 @@ def test_controller_never_publishes_a_non_finite_command(context):
         node.destroy_node()
 
 
+def test_realtime_controller_waits_for_every_input_and_says_which(context):
+    from types import SimpleNamespace
+
+    from robot_vib_ctrl.ros.controller_node import ControllerNode
+    node = ControllerNode(context=context,
+                          parameter_overrides=[Parameter('mode', value='realtime')])
+    said, sent = [], []
+    node.get_logger = lambda: SimpleNamespace(warn=lambda text, **kw: said.append(text),
+                                              info=lambda *a, **kw: None)
+    node._pub_cmd = SimpleNamespace(publish=sent.append, get_subscription_count=lambda: 0)
+    node._pub_state = None
+    js, x = (np.zeros(5), np.zeros(5)), np.array([0.2, 0.2, 0.4])
+    try:
+        node._input(1_000_000, 'js', js)                   # only joint states so far
+        assert sent == [] and node.steps == 0
+        assert said[-1].startswith("joint states arrive, but nothing yet on ['/ee_position', "
+                                   "'/x_des', '/xd_des']"), said
+        node._input(2_000_000, 'x', x)
+        node._input(2_000_000, 'x_des', x)
+        node._input(2_000_000, 'js', js)
+        assert node.steps == 0 and "nothing yet on ['/xd_des']" in said[-1]
+        node._input(3_000_000, 'xd_des', np.zeros(3))
+        node._input(3_000_000, 'js', js)                   # every input has come: a command
+        assert node.steps == 1 and len(sent) == 1 and len(said) == 2
+    finally:
+        node.destroy_node()
+
+
 @pytest.fixture
 def params_file_context(make_context):
     """Return a context whose nodes get ``--ros-args --params-file config/paper.yaml``."""

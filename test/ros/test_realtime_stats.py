@@ -22,7 +22,9 @@ from robot_vib_ctrl.ros import conversions as cv
 from robot_vib_ctrl.ros.recorder_node import DEFAULT_TOPICS, tick_stats_time_ns
 from robot_vib_ctrl.ros.sim_robot_node import TICK_STATS_BATCH
 
-DURATION = 2.0
+#: long enough that the controller commands even if DDS discovery of the reference's writers
+#: by its readers (made after its warm-up) takes a few seconds, as it can on a loaded machine
+DURATION = 5.0
 RT = ['-p', 'mode:=realtime', '-p', 'overrides:=[run.control_rate=500]']
 
 
