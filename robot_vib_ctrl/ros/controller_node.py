@@ -62,6 +62,8 @@ from .runtime import (
 #: lockstep: incomplete ticks kept at most (only one is ever in flight)
 MAX_PENDING = 100
 _INPUTS = ('js', 'x', 'x_des', 'xd_des')
+#: the topic of each input besides the joint states (what a waiting controller names)
+_INPUT_TOPICS = {'x': T.EE_POSITION, 'x_des': T.X_DES, 'xd_des': T.XD_DES}
 #: on exit, wait this long for the robot to acknowledge the zero command [s]
 EXIT_ACK_TIMEOUT = 1.0
 
@@ -252,8 +254,7 @@ class ControllerNode(PackageNode):
             if key == 'js' and len(self._latest) == self._n_inputs:
                 self._step(ns, self._latest)
             elif key == 'js':
-                topics = {'x': T.EE_POSITION, 'x_des': T.X_DES, 'xd_des': T.XD_DES}
-                missing = [t for k, t in topics.items()
+                missing = [t for k, t in _INPUT_TOPICS.items()
                            if k not in self._latest and (self._ref is None or k == 'x')]
                 self.get_logger().warn(f'joint states arrive, but nothing yet on {missing}: '
                                        'no command until every input has come once',
