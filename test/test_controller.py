@@ -5,6 +5,7 @@ import pytest
 
 from robot_vib_ctrl.core import load_scenario, make_controller, SimRobot
 from robot_vib_ctrl.core.control import adaptive as A
+from robot_vib_ctrl.core.control.controller_base import limit_command
 
 
 @pytest.fixture(scope='module')
@@ -37,6 +38,19 @@ def test_update_laws_match_equations(rng):
     Ub = A.U_bar(U, z, eps)
     assert np.all(z * Ub >= 0)                                 # z^T U_bar >= 0 (Lemma 7 form)
     assert A.beta_hat_rate(10.0, z, Ub, 0.01, 0.04) == pytest.approx(10 * z @ Ub - 0.0004)
+
+
+def test_network_bound_and_command_limit(rng):
+    """U (23) is |S| + 1 for every joint; the limit scales uniformly and passes NaN on."""
+    S = rng.random(7)
+    assert np.allclose(A.U_vector(S, 5), np.linalg.norm(S) + 1.0, rtol=1e-15)
+    u, factor = limit_command(np.array([1.0, -3.0, 0.5]), 2.0)
+    assert factor == pytest.approx(2 / 3) and np.allclose(u, [2 / 3, -2.0, 1 / 3])
+    u0 = np.array([1.0, -3.0])
+    assert limit_command(u0, 0.0)[0] is u0 and limit_command(u0, 3.0)[1] == 1.0
+    u, factor = limit_command(np.array([1.0, np.nan, 3.0]), 2.0)
+    assert np.isnan(factor) and np.all(np.isnan(u))           # as np.max would: not hidden
+    assert limit_command(np.zeros(0), 1.0)[1] == 1.0
 
 
 def test_feedthrough_is_d_qdc_d_qd(setup):

@@ -27,8 +27,11 @@ IntArray = NDArray[np.int64]
 
 
 # --------------------------------------------------------------------------- equations
+# The equations, pinv and the model kernels adaptive_law calls are inline='always': numba
+# inlines them into adaptive_law instead of compiling each as its own module that the caller
+# links and optimises again (a cold start 2 s shorter, the same steps; docs/realtime.md).
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def psi(x_tilde: FloatArray, varrho1: float, varpi: FloatArray) -> FloatArray:
     """
     Evaluate the performance function (14): ``varrho1 diag(exp(x~_j^2 - varpi_j^2)) x~``.
@@ -51,7 +54,7 @@ def psi(x_tilde: FloatArray, varrho1: float, varpi: FloatArray) -> FloatArray:
     return varrho1 * np.exp(x_tilde ** 2 - varpi ** 2) * x_tilde
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def qd_r(J_hat_pinv: FloatArray, xd_des: FloatArray, varrho0: FloatArray,
          psi_x: FloatArray) -> FloatArray:
     """
@@ -77,7 +80,7 @@ def qd_r(J_hat_pinv: FloatArray, xd_des: FloatArray, varrho0: FloatArray,
     return mv(J_hat_pinv, xd_des - varrho0 * psi_x)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def null_space_velocity(J_hat: FloatArray, J_hat_pinv: FloatArray, q: FloatArray,
                         q_centre: FloatArray, gain: float, active: FloatArray) -> FloatArray:
     """
@@ -113,7 +116,7 @@ def null_space_velocity(J_hat: FloatArray, J_hat_pinv: FloatArray, q: FloatArray
     return g - mv(J_hat_pinv, mv(J_hat, g))
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def z_error(qd: FloatArray, qd_ref: FloatArray) -> FloatArray:
     """
     Return the joint velocity tracking error (15): ``z = qd - qd_r``.
@@ -134,7 +137,7 @@ def z_error(qd: FloatArray, qd_ref: FloatArray) -> FloatArray:
     return qd - qd_ref
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def U_vector(S: FloatArray, n: int) -> FloatArray:
     """
     Return the network bound (23): ``U_i = |S_i(Z_bar)| + 1``, one network shared by n joints.
@@ -152,12 +155,15 @@ def U_vector(S: FloatArray, n: int) -> FloatArray:
         U (dimensionless).
 
     """
-    U = np.empty(n)                               # not np.full: less to compile (cold start)
-    U[:] = np.linalg.norm(S) + 1.0
+    s2 = 0.0                                      # a loop, not np.linalg.norm or np.full:
+    for k in range(S.shape[0]):                   # less to compile (docs/realtime.md)
+        s2 += S[k] * S[k]
+    U = np.empty(n)
+    U[:] = np.sqrt(s2) + 1.0
     return U
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def U_bar(U: FloatArray, z: FloatArray, eps: FloatArray) -> FloatArray:
     """
     Return the smoothed bound (22): ``U_bar_i = U_i tanh(U_i z_i / eps_i)``.
@@ -180,7 +186,7 @@ def U_bar(U: FloatArray, z: FloatArray, eps: FloatArray) -> FloatArray:
     return U * np.tanh(U * z / eps)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def vartheta(beta_hat: float, Ub: FloatArray, J_hat: FloatArray, x_tilde: FloatArray,
              Q_Theta: FloatArray, varrho2: float) -> FloatArray:
     """
@@ -211,7 +217,7 @@ def vartheta(beta_hat: float, Ub: FloatArray, J_hat: FloatArray, x_tilde: FloatA
     return beta_hat * Ub + mtv(J_hat, x_tilde) + Q_Theta / (4.0 * varrho2)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def qd_c(qd_ref: FloatArray, Upsilon_hat: FloatArray, vt: FloatArray) -> FloatArray:
     """
     Return the velocity command (19): ``qd_c = qd_r - Upsilon_hat vartheta``.
@@ -234,7 +240,7 @@ def qd_c(qd_ref: FloatArray, Upsilon_hat: FloatArray, vt: FloatArray) -> FloatAr
     return qd_ref - mv(Upsilon_hat, vt)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def theta_hat_rate(lam1: float, Y: FloatArray, x_tilde: FloatArray, gam1: float,
                    theta_hat: FloatArray) -> FloatArray:
     """
@@ -262,7 +268,7 @@ def theta_hat_rate(lam1: float, Y: FloatArray, x_tilde: FloatArray, gam1: float,
     return lam1 * mtv(Y, x_tilde) - gam1 * theta_hat
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def beta_hat_rate(lam2: float, z: FloatArray, Ub: FloatArray, gam2: float,
                   beta_hat: float) -> float:
     """
@@ -290,7 +296,7 @@ def beta_hat_rate(lam2: float, z: FloatArray, Ub: FloatArray, gam2: float,
     return lam2 * np.dot(z, Ub) - gam2 * beta_hat
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def Theta_hat_rate(lam3: float, varrho2: float, Q: FloatArray, z: FloatArray, gam3: float,
                    Theta_hat: FloatArray) -> FloatArray:
     """
@@ -320,7 +326,7 @@ def Theta_hat_rate(lam3: float, varrho2: float, Q: FloatArray, z: FloatArray, ga
     return lam3 / (4.0 * varrho2) * mtv(Q, z) - gam3 * Theta_hat
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def Upsilon_hat_rate(lam4: FloatArray, vt: FloatArray, z: FloatArray, gam4: FloatArray,
                      Upsilon_hat: FloatArray) -> FloatArray:
     """
@@ -358,7 +364,7 @@ def Upsilon_hat_rate(lam4: FloatArray, vt: FloatArray, z: FloatArray, gam4: Floa
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _square(c: FloatArray, start: int, n: int) -> FloatArray:
     """Return ``c[start:start + n*n].reshape(n, n)`` as a new array, by index loops."""
     out = np.empty((n, n))

@@ -223,7 +223,7 @@ def step_each(ctrl: Controller, dt: float, Q: FloatArray, QD: FloatArray, X: Flo
     return U, C_next
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def pinv(J_hat: FloatArray, damping: float = 0.0) -> FloatArray:
     """
     Return ``J^T (J J^T + damping^2 I)^-1``: the pseudo-inverse of (13) (0 = literal).
@@ -290,7 +290,13 @@ def limit_command(u: FloatArray, limit: float) -> tuple[FloatArray, float]:
         Scale applied, in (0, 1].
 
     """
-    peak = float(np.abs(u).max()) if u.size else 0.0
+    peak = 0.0                                    # max |u_i|, NaN if any is NaN: a loop,
+    for i in range(u.shape[0]):                   # not np.abs(u).max(), compiles in a tenth
+        a = abs(u[i])
+        if a > peak or a != a:
+            peak = a
+            if a != a:
+                break
     if limit <= 0 or peak <= limit:
         return u, 1.0
     return u * (limit / peak), limit / peak

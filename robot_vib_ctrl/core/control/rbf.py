@@ -7,7 +7,7 @@ from numpy.typing import NDArray
 FloatArray = NDArray[np.float64]
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def rbf_basis(y, centres, inv_eta2):
     """
     Evaluate the basis vector S(y) of (3): ``s_k(y) = exp(-|y - mu_k|^2 / eta^2)``.

@@ -11,7 +11,7 @@ from numba import njit
 import numpy as np
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def mv(A, x):
     """
     Return ``A @ x`` by a plain loop.
@@ -41,7 +41,7 @@ def mv(A, x):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def mtv(A, x):
     """
     Return ``A.T @ x`` by a plain loop (see :func:`mv`).
@@ -153,7 +153,7 @@ def unit_jacobians(z, R, idx, mask):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def kinematic_terms(units, theta, qd):
     """
     Return ``J_hat = sum_k theta_k dU_k`` (3, n) and ``Y(q, qd)`` (3, p) of (6).
@@ -188,7 +188,7 @@ def kinematic_terms(units, theta, qd):
     return J, Y
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def excitation_Q(B, y, iu0, iu1):
     """
     Return the regressor Q(q, y) of (8) from the basis ``B`` of Gamma(q).
