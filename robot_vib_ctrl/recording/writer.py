@@ -36,12 +36,6 @@ from .encoders import (
 
 ROSBAG2_METADATA_VERSION = 9
 
-
-def string_cdr(text: str) -> bytes:
-    """Serialise a std_msgs/msg/String (rare messages: by rosbags)."""
-    store = get_typestore(Stores.ROS2_JAZZY)
-    return bytes(store.serialize_cdr(store.types[STRING](data=str(text)), STRING))
-
 # 128 KiB of uncompressed chunk data is ~0.09 s of a real-time run (7000 msg/s of ~200 B
 # records incl. MCAP overhead = 1.4 MB/s). The file is unbuffered, so every finished chunk is
 # already in the OS: a SIGKILL loses at most the open chunk.
@@ -116,6 +110,12 @@ def recover_command(run_dir):
         run_dir = run_dir.resolve()
     out = run_dir.with_name(run_dir.name + '-recovered')
     return f'robot_vib_ctrl recover {shlex.quote(str(run_dir))} --out {shlex.quote(str(out))}'
+
+
+def string_cdr(text: str) -> bytes:
+    """Serialise a std_msgs/msg/String (rare messages: by rosbags)."""
+    store = get_typestore(Stores.ROS2_JAZZY)
+    return bytes(store.serialize_cdr(store.types[STRING](data=str(text)), STRING))
 
 
 def os_error_reason(exc: OSError) -> str:

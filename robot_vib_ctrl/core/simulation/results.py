@@ -134,13 +134,10 @@ def run_metrics(r: RunData) -> dict[str, Any]:
     step = (np.abs(np.diff(r.qd_c, axis=0)).max(axis=0) if len(r.t_cmd) > 1 else None)
     period = float(np.median(np.diff(r.t_cmd))) if len(r.t_cmd) > 1 else None
     firmware = r.info.get('firmware') or {}
-    limited = firmware.get('limited_periods')
-    rate = _settings(r.config).get('control_rate')
-    if rate is None:
-        limited = None
+    limited, rate = firmware.get('limited_periods'), _settings(r.config).get('control_rate')
     m = metrics_record(m, int(ok.sum()), int((~ok).sum()), step, period,
                        {k: v[-1] for k, v in r.estimates.items() if len(v)}, r.missing, r.config,
-                       limited_s=(None if limited is None
+                       limited_s=(None if limited is None or rate is None
                                   else float(limited) / float(rate)),
                        faults=firmware.get('faults'))
     if r.tick_stats:
